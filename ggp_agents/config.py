@@ -1,0 +1,174 @@
+"""Validated dataclass configs, saved to and loaded from TOML or JSON.
+
+Declare a config as a frozen dataclass whose fields use :func:`option`::
+
+    @dataclass(frozen=True)
+    class MyConfig(Config):
+        pop_size: int = option(150, "candidates per generation", low=2)
+        rate: float = option(0.5, "probability of a mutation", low=0.0, high=1.0)
+        activation: str = option("tanh", "hidden activation", choices=("tanh", "relu"))
+
+Every field has a default and a one-line doc; construction checks types, ranges and choices and
+raises ``ValueError`` naming the field, the value and what is valid. No field is mandatory in a
+file: missing keys keep their defaults, unknown keys are an error that lists the known ones.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+__all__ = ["Config", "option", "atomic_write_text"]
+
+
+def option(default, doc: str, *, low=None, high=None, choices=None, low_open: bool = False):
+    """A config field: default, one-line doc, and optional bounds (inclusive) or choices."""
+    meta = {"doc": doc, "low": low, "high": high, "choices": choices, "low_open": low_open}
+    if isinstance(default, (list, dict)):
+        raise TypeError("use a tuple for sequence defaults (configs are immutable)")
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+    """Write ``text`` to a temporary file beside ``path`` and rename it over ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _type_name(annotation) -> str:
+    """'int', 'float', 'tuple[int, ...]'... whether or not annotations are postponed."""
+    if isinstance(annotation, type):
+        return annotation.__name__
+    return str(annotation).replace("typing.", "").split("|")[0].strip()
+
+
+def _type_ok(value, typ: str) -> bool:
+    if typ == "int":
+        return isinstance(value, int) and not isinstance(value, bool)
+    if typ == "float":
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if typ == "bool":
+        return isinstance(value, bool)
+    if typ == "str":
+        return isinstance(value, str)
+    if typ.startswith("tuple"):
+        return isinstance(value, tuple)
+    return True
+
+
+class Config:
+    """Mixin for frozen dataclass configs (see the module docstring)."""
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            meta = f.metadata
+            typ = _type_name(f.type)
+            name = f"{type(self).__name__}.{f.name}"
+            if typ == "float" and isinstance(value, int) and not isinstance(value, bool):
+                object.__setattr__(self, f.name, float(value))
+                value = float(value)
+            if typ.startswith("tuple") and isinstance(value, list):
+                object.__setattr__(self, f.name, tuple(value))
+                value = tuple(value)
+            if not _type_ok(value, typ):
+                raise ValueError(f"invalid {name}={value!r}: expected {typ} ({meta.get('doc', '')})")
+            if typ == "tuple[int, ...]":
+                if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in value):
+                    raise ValueError(f"invalid {name}={value!r}: expected a tuple of integers >= 1 ({meta['doc']})")
+                continue
+            if meta.get("choices") is not None and value not in meta["choices"]:
+                raise ValueError(
+                    f"invalid {name}={value!r}: expected one of {', '.join(map(repr, meta['choices']))} ({meta['doc']})"
+                )
+            low, high = meta.get("low"), meta.get("high")
+            if low is not None or high is not None:
+                if value != value:  # NaN
+                    raise ValueError(f"invalid {name}={value!r}: expected a number ({meta['doc']})")
+                too_low = low is not None and (value <= low if meta.get("low_open") else value < low)
+                too_high = high is not None and value > high
+                if too_low or too_high:
+                    lo = "-inf" if low is None else low
+                    hi = "inf" if high is None else high
+                    bracket = "(" if meta.get("low_open") else "["
+                    raise ValueError(f"invalid {name}={value!r}: expected a value in {bracket}{lo}, {hi}] ({meta['doc']})")
+
+    # --------------------------------------------------------------- plain data
+    def to_dict(self) -> dict[str, Any]:
+        return {f.name: (list(v) if isinstance(v := getattr(self, f.name), tuple) else v) for f in dataclasses.fields(self)}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]):
+        if not isinstance(data, dict):
+            raise ValueError(f"{cls.__name__} takes a table of fields, got {type(data).__name__}")
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"unknown {cls.__name__} field(s) {', '.join(unknown)}; known fields: {', '.join(sorted(known))}")
+        return cls(**data)
+
+    def replace(self, **changes):
+        """A copy with ``changes`` applied (validated; unknown names are an error)."""
+        return type(self).from_dict({**self.to_dict(), **changes})
+
+    @classmethod
+    def describe(cls) -> list[tuple[str, Any, str]]:
+        """(name, default, doc) for every field, for documentation."""
+        return [(f.name, f.default, f.metadata.get("doc", "")) for f in dataclasses.fields(cls)]
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write as JSON (``.json``) or TOML (``.toml``), atomically."""
+        path = Path(path)
+        if path.suffix == ".json":
+            atomic_write_text(path, json.dumps(self.to_dict(), indent=2) + "\n")
+        elif path.suffix == ".toml":
+            atomic_write_text(path, _to_toml(self.to_dict()))
+        else:
+            raise ValueError(f"unknown config file type {path.suffix!r}: expected .toml or .json")
+
+    @classmethod
+    def load(cls, path: str | os.PathLike):
+        """Read a ``.toml`` or ``.json`` file; missing fields keep their defaults."""
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise FileNotFoundError(f"config file not found: {path}") from None
+        try:
+            if path.suffix == ".json":
+                data = json.loads(text)
+            elif path.suffix == ".toml":
+                import tomllib
+
+                data = tomllib.loads(text)
+            else:
+                raise ValueError(f"unknown config file type {path.suffix!r}: expected .toml or .json")
+        except (json.JSONDecodeError, ValueError) as e:
+            if isinstance(e, ValueError) and "config file type" in str(e):
+                raise
+            raise ValueError(f"{path} is not a valid {path.suffix[1:].upper()} file: {e}") from None
+        return cls.from_dict(data)
+
+
+def _to_toml(d: dict) -> str:
+    lines = []
+    for key, value in d.items():
+        if value is None:
+            continue  # TOML has no null; a missing key keeps the default
+        lines.append(f"{key} = {json.dumps(value)}")
+    return "\n".join(lines) + "\n"

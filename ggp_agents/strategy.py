@@ -1,0 +1,157 @@
+"""The ask/tell contract every algorithm keeps, and the bookkeeping they share.
+
+>>> strategy = SomeStrategy(config, n_inputs=2, n_outputs=1, seed=0)   # doctest: +SKIP
+>>> while strategy.best_fitness < 3.9:                                    # doctest: +SKIP
+...     candidates = strategy.ask()
+...     fitnesses = [evaluate(strategy.network(c)) for c in candidates]
+...     strategy.tell(fitnesses)
+
+A strategy never sees an environment: it proposes candidates, turns each into a
+:class:`~ggp_agents.network.Network` and learns from the fitnesses it is told (higher is better).
+It owns one ``numpy.random.Generator`` seeded from ``seed``; every random draw comes from it.
+Its whole state is plain data (:meth:`Strategy.state_dict`), so a run can be saved and resumed
+exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from numbers import Real
+from typing import Any, Sequence
+
+import numpy as np
+
+from ggp_agents.network import Network
+
+__all__ = ["Strategy", "check_fitnesses"]
+
+
+def check_fitnesses(fitnesses: Sequence[Any], expected: int) -> np.ndarray:
+    """``fitnesses`` as a float array of length ``expected``; TypeError or ValueError otherwise.
+
+    NaN is allowed (a failed evaluation) and ranks below every number; infinities are allowed.
+    """
+    if isinstance(fitnesses, (str, bytes)) or not hasattr(fitnesses, "__len__"):
+        raise TypeError(f"tell() takes a sequence of {expected} numbers, got {type(fitnesses).__name__}")
+    if len(fitnesses) != expected:
+        raise ValueError(f"tell() got {len(fitnesses)} fitnesses for {expected} candidates from ask()")
+    for i, f in enumerate(fitnesses):
+        if isinstance(f, bool) or not isinstance(f, (Real, np.integer, np.floating)):
+            raise TypeError(f"fitness {i} is {f!r} ({type(f).__name__}); fitnesses must be real numbers")
+    return np.asarray(fitnesses, dtype=np.float64)
+
+
+class Strategy(ABC):
+    """Base of every algorithm: generation counter, best-so-far and the run's generator.
+
+    Subclasses implement :meth:`_ask`, :meth:`_tell`, :meth:`network` and the plain-data
+    ``_state``/``_load_state`` pair; the base class does the checks and the bookkeeping once.
+    """
+
+    #: Name used in files and on the command line ("neat", "cne").
+    name: str = ""
+
+    def __init__(self, config, n_inputs: int, n_outputs: int, seed: int = 0):
+        for field_name, value in (("n_inputs", n_inputs), ("n_outputs", n_outputs)):
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise ValueError(f"invalid {field_name}={value!r}: expected an integer >= 1")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"invalid seed={seed!r}: expected an integer >= 0")
+        self.config = config
+        self.n_inputs = int(n_inputs)
+        self.n_outputs = int(n_outputs)
+        self.seed = int(seed)
+        self.rng = np.random.default_rng(self.seed)
+        self.generation = 0
+        self.best = None
+        self.best_fitness = -math.inf
+        self._pending: list | None = None
+
+    # ------------------------------------------------------------- the contract
+    def ask(self) -> list:
+        """The candidates of the current generation (the same list until :meth:`tell`)."""
+        if self._pending is None:
+            self._pending = list(self._ask())
+        return self._pending
+
+    def tell(self, fitnesses: Sequence[float]) -> None:
+        """Learn from one fitness per candidate of the last :meth:`ask`; starts the next generation."""
+        if self._pending is None:
+            raise RuntimeError("tell() was called before ask(): ask for the generation's candidates first")
+        f = check_fitnesses(fitnesses, len(self._pending))
+        finite = np.where(np.isnan(f), -np.inf, f)
+        i = int(np.argmax(finite))
+        if not np.isnan(f[i]) and finite[i] > self.best_fitness:
+            self.best_fitness = float(f[i])
+            self.best = self._copy_candidate(self._pending[i])
+        candidates, self._pending = self._pending, None
+        self._tell(candidates, finite)
+        self.generation += 1
+
+    @abstractmethod
+    def network(self, candidate) -> Network:
+        """Compile ``candidate`` (pure: the candidate is not changed)."""
+
+    # --------------------------------------------------------------- subclass API
+    @abstractmethod
+    def _ask(self) -> list:
+        ...
+
+    @abstractmethod
+    def _tell(self, candidates: list, fitnesses: np.ndarray) -> None:
+        """``fitnesses`` are floats with NaN already replaced by ``-inf``."""
+
+    def _copy_candidate(self, candidate):
+        return candidate.copy()
+
+    @abstractmethod
+    def _state(self) -> dict:
+        """Algorithm state as plain data (lists, dicts, numbers, strings)."""
+
+    @abstractmethod
+    def _load_state(self, state: dict) -> None:
+        ...
+
+    @abstractmethod
+    def candidate_to_data(self, candidate) -> Any:
+        """A candidate as plain data."""
+
+    @abstractmethod
+    def candidate_from_data(self, data) -> Any:
+        ...
+
+    # --------------------------------------------------------------- plain data
+    def state_dict(self) -> dict:
+        """Everything needed to continue exactly: JSON-ready plain data."""
+        return {
+            "algorithm": self.name,
+            "n_inputs": self.n_inputs,
+            "n_outputs": self.n_outputs,
+            "seed": self.seed,
+            "generation": self.generation,
+            "rng": self.rng.bit_generator.state,
+            "best": None if self.best is None else self.candidate_to_data(self.best),
+            "best_fitness": None if self.best is None else self.best_fitness,
+            "pending": None if self._pending is None else [self.candidate_to_data(c) for c in self._pending],
+            "algorithm_state": self._state(),
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore a :meth:`state_dict` taken from a strategy of the same class and config."""
+        if state.get("algorithm") != self.name:
+            raise ValueError(f"state is for algorithm {state.get('algorithm')!r}, not {self.name!r}")
+        if (state["n_inputs"], state["n_outputs"]) != (self.n_inputs, self.n_outputs):
+            raise ValueError(
+                f"state is for {state['n_inputs']} inputs and {state['n_outputs']} outputs, "
+                f"this strategy has {self.n_inputs} and {self.n_outputs}"
+            )
+        self.seed = int(state["seed"])
+        self.generation = int(state["generation"])
+        self.rng = np.random.default_rng()
+        self.rng.bit_generator.state = state["rng"]
+        self.best = None if state["best"] is None else self.candidate_from_data(state["best"])
+        self.best_fitness = -math.inf if state["best_fitness"] is None else float(state["best_fitness"])
+        self._load_state(state["algorithm_state"])
+        pending = state.get("pending")
+        self._pending = None if pending is None else [self.candidate_from_data(c) for c in pending]

@@ -1,0 +1,31 @@
+"""ggp's games as Gymnasium environments, registered on import.
+
+>>> import gymnasium as gym
+>>> import ggp_envs
+>>> env = gym.make("ggp/FlappyBird-v0")
+>>> obs, info = env.reset(seed=0)
+
+Without a prior import: ``gym.make("ggp_envs:ggp/FlappyBird-v0")``.
+"""
+
+from gymnasium.envs.registration import register, registry
+
+__version__ = "0.1.0"
+
+#: Every id this package registers, with its entry point and registration settings.
+ENVS = {
+    "ggp/FlappyBird-v0": dict(
+        entry_point="ggp_envs.flappy_bird:FlappyBirdEnv", max_episode_steps=20_000, reward_threshold=None
+    ),
+    "ggp/Pong-v0": dict(entry_point="ggp_envs.pong.single:PongEnv", max_episode_steps=20_000, reward_threshold=None),
+    "ggp/Snake-v0": dict(entry_point="ggp_envs.snake:SnakeEnv", max_episode_steps=20_000, reward_threshold=None),
+    "ggp/Platformer-v0": dict(
+        entry_point="ggp_envs.platformer.env:PlatformerEnv", max_episode_steps=10_000, reward_threshold=None
+    ),
+}
+
+for _id, _kwargs in ENVS.items():
+    if _id not in registry:
+        register(id=_id, **{k: v for k, v in _kwargs.items() if v is not None})
+
+__all__ = ["ENVS", "__version__"]

@@ -1,0 +1,64 @@
+from dataclasses import dataclass
+
+import pytest
+
+from ggp_agents.config import Config, option
+
+
+@dataclass(frozen=True)
+class Demo(Config):
+    pop_size: int = option(150, "candidates per generation", low=2)
+    rate: float = option(0.5, "probability of a mutation", low=0.0, high=1.0)
+    slope: float = option(4.9, "sigmoid slope", low=0.0, low_open=True)
+    activation: str = option("tanh", "hidden activation", choices=("tanh", "relu"))
+    hidden: tuple[int, ...] = option((8,), "hidden layer sizes")
+    flag: bool = option(True, "a switch")
+
+
+def test_defaults_are_valid_and_ints_become_floats():
+    assert Demo().pop_size == 150
+    assert isinstance(Demo(rate=1).rate, float)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"pop_size": 1}, r"Demo.pop_size=1.*\[2, inf\]"),
+        ({"rate": 1.5}, r"Demo.rate=1.5.*\[0.0, 1.0\]"),
+        ({"rate": float("nan")}, r"Demo.rate=nan"),
+        ({"slope": 0.0}, r"Demo.slope=0.0.*\(0.0, inf\]"),
+        ({"activation": "swish"}, r"Demo.activation='swish'.*'tanh', 'relu'"),
+        ({"pop_size": 3.5}, r"Demo.pop_size=3.5.*int"),
+        ({"pop_size": True}, r"Demo.pop_size=True"),
+        ({"hidden": (0,)}, r"Demo.hidden"),
+        ({"flag": 1}, r"Demo.flag=1.*bool"),
+    ],
+)
+def test_out_of_range_field_names_field_value_and_range(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        Demo(**kwargs)
+
+
+def test_unknown_field_lists_known_fields():
+    with pytest.raises(ValueError, match="unknown Demo field.*popsize.*known fields: activation"):
+        Demo.from_dict({"popsize": 3})
+
+
+@pytest.mark.parametrize("suffix", [".toml", ".json"])
+def test_save_load_round_trip(tmp_path, suffix):
+    cfg = Demo(pop_size=7, rate=0.25, hidden=(3, 4), activation="relu", flag=False)
+    cfg.save(tmp_path / f"c{suffix}")
+    assert Demo.load(tmp_path / f"c{suffix}") == cfg
+
+
+def test_partial_file_keeps_defaults(tmp_path):
+    (tmp_path / "c.toml").write_text("pop_size = 20\n")
+    assert Demo.load(tmp_path / "c.toml") == Demo(pop_size=20)
+
+
+def test_corrupt_file_is_a_clear_error(tmp_path):
+    (tmp_path / "c.json").write_text("{not json")
+    with pytest.raises(ValueError, match="not a valid JSON file"):
+        Demo.load(tmp_path / "c.json")
+    with pytest.raises(ValueError, match="expected .toml or .json"):
+        Demo().save(tmp_path / "c.yaml")
