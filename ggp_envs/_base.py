@@ -9,6 +9,7 @@ episode is over) and ``_draw(surface)``, which paints one frame on a pygame ``Su
 from __future__ import annotations
 
 import os
+import sys
 from typing import Any
 
 import gymnasium as gym
@@ -18,6 +19,9 @@ from gymnasium import logger
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 
 __all__ = ["GameEnv", "check_range", "check_choice"]
+
+# little-endian masks that put a pixel's red, green and blue bytes in that order
+_RGB_MASKS = (0xFF, 0xFF00, 0xFF0000, 0) if sys.byteorder == "little" else (0xFF0000, 0xFF00, 0xFF, 0)
 
 
 def check_range(name: str, value: Any, low: float, high: float, *, integer: bool = False) -> Any:
@@ -63,6 +67,11 @@ class GameEnv(gym.Env):
         self._text_cache: dict[tuple, Any] = {}
         self._ended_warned = False
 
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Seed ``self.np_random`` (subclasses call this first, then draw their start from it)."""
+        super().reset(seed=seed, options=options)
+        self._ended_warned = False
+
     # ------------------------------------------------------------------ actions
     def _action_index(self, action) -> int:
         """The action as a Python int in ``range(n)``; a clear ValueError otherwise."""
@@ -70,7 +79,11 @@ class GameEnv(gym.Env):
         if type(action) is int:
             if 0 <= action < n:
                 return action
-        elif isinstance(action, (np.integer, np.ndarray)) and np.ndim(action) == 0 and np.issubdtype(np.asarray(action).dtype, np.integer):
+        elif isinstance(action, np.integer):
+            a = int(action)
+            if 0 <= a < n:
+                return a
+        elif isinstance(action, np.ndarray) and action.ndim == 0 and action.dtype.kind in "iu":
             a = int(action)
             if 0 <= a < n:
                 return a
@@ -116,10 +129,11 @@ class GameEnv(gym.Env):
         if self._canvas is None:
             if not pygame.font.get_init():
                 pygame.font.init()
-            self._canvas = pygame.Surface((self.width, self.height))
+            # 24-bit with R, G, B in byte order, so a frame is one contiguous copy of the pixels
+            self._canvas = pygame.Surface((self.width, self.height), 0, 24, _RGB_MASKS)
         self._draw(self._canvas)
         if self.render_mode == "rgb_array":
-            return np.transpose(pygame.surfarray.pixels3d(self._canvas), (1, 0, 2)).copy()
+            return self._frame()
         if self._window is None:
             pygame.display.init()
             pygame.display.set_caption(type(self).__name__)
@@ -130,6 +144,14 @@ class GameEnv(gym.Env):
         pygame.display.flip()
         self._clock.tick(self.metadata["render_fps"])
         return None
+
+    def _frame(self) -> np.ndarray:
+        """The canvas as an ``(height, width, 3)`` uint8 array (a copy)."""
+        canvas = self._canvas
+        if canvas.get_bytesize() == 3 and canvas.get_masks()[:3] == _RGB_MASKS[:3]:
+            rows = np.frombuffer(canvas.get_buffer(), np.uint8).reshape(self.height, canvas.get_pitch())
+            return rows[:, : 3 * self.width].reshape(self.height, self.width, 3).copy()
+        return np.transpose(self._pygame().surfarray.pixels3d(canvas), (1, 0, 2)).copy()
 
     def _draw(self, surface) -> None:  # pragma: no cover - every game overrides it
         raise NotImplementedError

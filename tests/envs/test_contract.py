@@ -120,7 +120,8 @@ def test_rgb_array_frames_have_native_shape_and_are_not_blank(env_id):
     u = env.unwrapped
     for f in frames:
         assert f.shape == (u.height, u.width, 3) and f.dtype == np.uint8
-        assert len(np.unique(f.reshape(-1, 3), axis=0)) > 3, "frame is (nearly) one colour"
+        packed = f.reshape(-1, 3).astype(np.int32) @ np.array([65536, 256, 1], dtype=np.int32)
+        assert len(np.unique(packed)) > 3, "frame is (nearly) one colour"
     assert any(not np.array_equal(frames[0], f) for f in frames[1:]), "frames never change"
     env.close()
 
@@ -145,8 +146,10 @@ def test_invalid_action_is_a_clear_error(env_id, bad):
 
 @pytest.mark.parametrize("env_id", GGP_IDS)
 def test_invalid_render_mode_is_a_clear_error(env_id):
-    with pytest.raises(ValueError, match="render_mode.*rgb_array"):
-        gym.make(env_id, render_mode="ascii")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # gymnasium's own make() warns before our error
+        with pytest.raises(ValueError, match="render_mode.*rgb_array"):
+            gym.make(env_id, render_mode="ascii")
 
 
 @pytest.mark.parametrize("env_id", GGP_IDS)
@@ -206,3 +209,15 @@ def test_make_by_module_prefix_without_prior_import():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "ok"
+
+
+@pytest.mark.parametrize("env_id", GGP_IDS)
+def test_rgb_array_frame_equals_the_canvas_pixels(env_id):
+    import pygame
+
+    env = gym.make(env_id, render_mode="rgb_array")
+    env.reset(seed=0)
+    env.step(0)
+    frame = env.render()
+    canvas = env.unwrapped._canvas
+    np.testing.assert_array_equal(frame, np.transpose(pygame.surfarray.array3d(canvas), (1, 0, 2)))

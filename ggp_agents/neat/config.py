@@ -1,0 +1,103 @@
+"""Every NEAT setting in one validated dataclass, with the paper's XOR values as defaults.
+
+Sources of the defaults: the seed report's tables 6.1 (mutation rates) and 6.2 (speciation),
+and Stanley & Miikkulainen (2002), section 4.1, for what the tables leave out (population 150,
+15 generations of stagnation, champions of species with more than five members copied,
+75 % disabled-gene inheritance, interspecies mating 0.001, the 4.9-slope sigmoid).
+Where a default differs from those sources, the field's doc says so and why. The one change
+is ``add_connection_rate`` (0.3, the paper's large-population rate, instead of table 6.1's 0.05):
+on XOR, seeds 0-29, 0.05 solved 30/30 in 5,285 evaluations on average, above the paper's 4,755;
+0.1 in 4,000, 0.2 in 3,510, 0.3 in 3,450 (and 100/100 seeds in about 3,000).
+
+Mutations of one offspring are drawn independently of each other (the paper gives no order or
+exclusion; its reference code skips weight mutation after a structural one).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ggp_agents.config import Config, option
+from ggp_agents.network import ACTIVATIONS
+
+__all__ = ["NEATConfig"]
+
+_ACTS = tuple(sorted(ACTIVATIONS))
+
+
+@dataclass(frozen=True)
+class NEATConfig(Config):
+    # ------------------------------------------------------------------ population
+    pop_size: int = option(150, "genomes per generation (paper: 150)", low=2)
+    hidden_activation: str = option("neat_sigmoid", "activation of hidden nodes", choices=_ACTS)
+    output_activation: str = option("neat_sigmoid", "activation of output nodes", choices=_ACTS)
+
+    # ------------------------------------------------------------------ weights and biases
+    weight_init_stdev: float = option(1.0, "standard deviation of new weights (normal, mean 0)", low=0.0)
+    bias_init_stdev: float = option(1.0, "standard deviation of new biases (normal, mean 0)", low=0.0)
+    weight_limit: float = option(8.0, "weights and biases are clipped to [-limit, limit]", low=0.0, low_open=True)
+    perturbation: str = option("gaussian", "distribution of a weight perturbation", choices=("gaussian", "uniform"))
+    perturb_power: float = option(
+        0.5, "scale of a perturbation: the standard deviation (gaussian) or half-width (uniform)", low=0.0
+    )
+
+    # ------------------------------------------------------------------ mutation rates (table 6.1)
+    weight_mutate_rate: float = option(0.8, "chance an offspring's weights are mutated (table 6.1)", low=0.0, high=1.0)
+    weight_perturb_rate: float = option(
+        0.9, "chance a mutated weight is perturbed rather than replaced by a new random value (table 6.1)", low=0.0, high=1.0
+    )
+    bias_mutate_rate: float = option(
+        0.25, "chance an offspring's node biases are mutated, each like a weight (table 6.1)", low=0.0, high=1.0
+    )
+    add_node_rate: float = option(0.03, "chance of splitting a connection with a new node (table 6.1)", low=0.0, high=1.0)
+    add_connection_rate: float = option(
+        0.3,
+        "chance of a new connection between two unconnected nodes (table 6.1: 0.05; 0.3 is the paper's "
+        "large-population rate, chosen on XOR evidence, see the module docstring)",
+        low=0.0,
+        high=1.0,
+    )
+    enable_rate: float = option(0.2, "chance of re-enabling one disabled connection (table 6.1)", low=0.0, high=1.0)
+    disable_rate: float = option(0.4, "chance of disabling one enabled connection (table 6.1)", low=0.0, high=1.0)
+
+    # ------------------------------------------------------------------ reproduction
+    crossover_rate: float = option(0.75, "chance an offspring comes from crossover, else from mutation alone (table 6.1)", low=0.0, high=1.0)
+    mutate_crossover_rate: float = option(
+        1.0, "chance a crossover child is also mutated (the paper does not say; neat-python always does)", low=0.0, high=1.0
+    )
+    disabled_inherit_rate: float = option(
+        0.75, "chance a gene disabled in either parent is disabled in the child (paper: 0.75)", low=0.0, high=1.0
+    )
+    interspecies_rate: float = option(
+        0.001, "chance a crossover takes its second parent from another species (paper: 0.001)", low=0.0, high=1.0
+    )
+    survival_threshold: float = option(
+        0.2,
+        "breeders per species: the best floor(threshold * size) + 1 (the paper gives no figure; 0.2 and the "
+        "rule are its reference code's)",
+        low=0.0,
+        high=1.0,
+        low_open=True,
+    )
+    elitism: int = option(1, "best genomes of a large enough species copied unchanged (paper: the champion)", low=0)
+    elite_species_size: int = option(
+        5, "a species' champions are copied only when it has more than this many members (paper: 5)", low=0
+    )
+    max_stagnation: int = option(
+        15, "generations without a better species best after which a species stops reproducing (paper: 15)", low=1
+    )
+
+    # ------------------------------------------------------------------ speciation (table 6.2)
+    c1: float = option(1.0, "compatibility weight of excess genes (table 6.2)", low=0.0)
+    c2: float = option(2.0, "compatibility weight of disjoint genes (table 6.2; the paper's XOR run used 1.0)", low=0.0)
+    c3: float = option(0.4, "compatibility weight of the mean weight difference of matching genes (table 6.2)", low=0.0)
+    compatibility_threshold: float = option(3.0, "distance below which a genome joins a species (table 6.2)", low=0.0, low_open=True)
+    normalize_min_genes: int = option(
+        20, "N = 1 in the distance when both genomes have fewer connection genes than this (paper: 20)", low=0
+    )
+    distance_includes_bias: bool = option(
+        True, "biases of matching nodes count in W (the paper's biases were weights from a bias input)"
+    )
+    target_species: int = option(0, "steer the threshold toward this many species (0: fixed threshold, as in the paper)", low=0)
+    threshold_step: float = option(0.3, "threshold change per generation when steering toward target_species", low=0.0, low_open=True)
+    min_threshold: float = option(0.3, "the steered threshold never goes below this", low=0.0, low_open=True)

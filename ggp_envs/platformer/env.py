@@ -1,0 +1,630 @@
+"""``ggp/Platformer-v0``: a side-scrolling platformer with pymunk physics.
+
+The level files, their tile legend and their parsing live in :mod:`ggp_envs.platformer.level`
+(legend: ``.`` empty, ``X`` ground, ``B`` brick, ``H`` hard block, ``P`` pipe, ``?`` question
+block, ``o`` coin, ``^`` spikes, ``e`` walking enemy, ``S`` start, ``F`` flag); the pictures in
+:mod:`ggp_envs.platformer.draw`. This module holds the rules: physics, enemies, rewards, observation.
+
+Units are pixels and seconds, with y pointing down (screen coordinates); a tile is 16 pixels.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pymunk
+from gymnasium import spaces
+
+from .._base import GameEnv
+from .level import LEVELS, ROWS, TILE, Level, load_level
+
+_cp = pymunk.space.lib  # Chipmunk's C functions as pymunk binds them (cffi)
+
+__all__ = ["PlatformerEnv", "heuristic"]
+
+# ----------------------------------------------------------------------------- physics constants
+DT = 1.0 / 30.0  # seconds per env step
+SUBSTEPS = 2  # pymunk steps per env step
+GRAVITY = 2400.0  # px/s^2
+GRAVITY_HELD = 640.0  # px/s^2 while rising with jump held: the longer it is held, the higher the jump
+JUMP_SPEED = 320.0  # px/s upwards at take-off
+MAX_FALL = 400.0  # px/s, terminal falling speed
+WALK_SPEED = 90.0  # px/s, top speed walking
+RUN_SPEED = 150.0  # px/s, top speed running
+ACCEL_GROUND = 500.0  # px/s^2 towards the top speed on the ground
+ACCEL_AIR = 350.0  # px/s^2 steering in the air
+FRICTION = 600.0  # px/s^2 slowing down on the ground without input (or above the top speed)
+SKID = 1000.0  # px/s^2 turning around on the ground
+BOUNCE_SPEED = 220.0  # px/s upwards after a stomp (JUMP_SPEED if jump is held)
+PLAYER_HW, PLAYER_HH = 6.0, 7.0  # half width and half height of the player's box
+ENEMY_HW, ENEMY_HH = 7.0, 7.0
+ENEMY_SPEED = 30.0  # px/s, jittered by +-10 % per enemy and episode
+ENEMY_WAKE = 14 * TILE  # an enemy starts walking when the player comes this close
+ENEMY_VIEW_X, ENEMY_VIEW_Y = 10 * TILE, 8 * TILE  # enemies inside this box are observed
+SQUASH_STEPS = 10  # frames a stomped enemy stays visible
+
+# ----------------------------------------------------------------------------- rewards and score
+PROGRESS_REWARD = 100.0  # summed over new best x from the start to the flag
+TIME_PENALTY = 0.01  # per step
+COIN_REWARD = 1.0
+STOMP_REWARD = 1.0
+DEATH_PENALTY = -25.0
+FLAG_REWARD = 50.0
+
+# ----------------------------------------------------------------------------- observation window
+WIN_ROWS = tuple(range(-3, 2))  # tile rows relative to the player's row (negative = above)
+WIN_COLS = tuple(range(-1, 6))  # tile columns relative to the player's column (positive = ahead)
+PAD_TOP, PAD_BOTTOM, PAD_LEFT, PAD_RIGHT = 4, 3, 2, 6  # padding of the code grid around the map
+EMPTY, SOLID_CODE, DEADLY, COIN_CODE = 0.0, 1.0, -1.0, 0.5
+
+# (move, run, jump) per action
+ACTIONS = ((0, 0, 0), (1, 0, 0), (1, 0, 1), (1, 1, 0), (1, 1, 1), (0, 0, 1), (-1, 0, 0))
+
+ASLEEP, WALKING, SQUASHED, GONE = 0, 1, 2, 3  # enemy states
+
+_OBS_NAMES = (
+    ("vx", "vy", "on_ground", "height", "x_in_tile")
+    + tuple(f"tile_r{dr:+d}_c{dc:+d}" for dr in WIN_ROWS for dc in WIN_COLS)
+    + tuple(f"enemy{k}_{what}" for k in (1, 2) for what in ("dx", "dy", "present"))
+)
+N_TILES = len(WIN_ROWS) * len(WIN_COLS)
+assert len(WIN_ROWS) == 5, "_observe slices exactly five window rows"
+I_TILES = 5  # index of the first tile entry
+I_ENEMIES = I_TILES + N_TILES
+
+
+def _approach(value: float, target: float, step: float) -> float:
+    if value < target:
+        return min(value + step, target)
+    return max(value - step, target)
+
+
+class PlatformerEnv(GameEnv):
+    """Run right through a tile-map level to the flag: jump pits, pipes and walkers, collect coins.
+
+    ## Description
+
+    A side-scroller in the spirit of Super Mario Bros. The player (a 12x14-pixel box) is a
+    pymunk body in a space of static boxes made from the level's solid tiles; the env sets its
+    velocity through forces each pymunk step, so running has momentum (acceleration towards a
+    top speed, friction, skidding) and jumps rise higher the longer jump is held (weaker gravity
+    while rising with jump held). Levels are hand-made tile maps (package data, 15 tiles high):
+    pits, pipes, stairs, bricks, ``?`` blocks that give a coin when bumped from below, spikes,
+    coins and walking enemies. An enemy wakes when the player comes within 14 tiles, walks at
+    about 30 px/s and turns at walls, ledges and spikes. Touching it while falling, with the
+    player's centre above the enemy's (or the feet above its top a step before), is a stomp:
+    it dies and the player bounces; any other contact kills the player. One step is 1/30 s.
+
+    ## Action Space
+
+    ``Discrete(7)``, as gym-super-mario-bros' SIMPLE_MOVEMENT: 0 idle, 1 right, 2 right+jump,
+    3 right+run, 4 right+run+jump, 5 jump, 6 left. A jump starts whenever jump is held while
+    standing on the ground; holding it longer gives a higher jump (about 1.7 tiles for a tap,
+    5.2 tiles held to the top). Walking tops out at 90 px/s, running at 150 px/s; a held jump
+    clears a pit of about 4 tiles walking and 7 tiles running.
+
+    ## Observation Space
+
+    ``Box(low, high, (46,), float32)``. The tile window covers rows -3..+1 (above to below) and
+    columns -1..+5 (behind to ahead) around the tile holding the player's centre. A cell is
+    0 empty, 1 solid, 0.5 coin, -1 deadly (spikes, or empty with no solid tile anywhere below
+    it: a pit). Outside the map left/right is solid, above is empty (or -1 over a pit), below
+    is -1. Enemies are the nearest two walking ones inside +-10 tiles horizontally and
+    +-8 tiles vertically; absent ones read 0, 0, 0.
+
+    | index | name | meaning | min | max |
+    |-------|------|---------|-----|-----|
+    | 0 | vx | horizontal velocity / 150 px/s (running top speed) | -1 | 1 |
+    | 1 | vy | vertical velocity / 400 px/s, positive = falling | -1 | 1 |
+    | 2 | on_ground | 1 when standing on a solid tile | 0 | 1 |
+    | 3 | height | height of the feet above the bottom of the map / map height | 0 | 1 |
+    | 4 | x_in_tile | the player's x inside its tile column / 16 | 0 | 1 |
+    | 5-39 | tile_r{dr}_c{dc} | tile window, row-major: dr = -3..+1, dc = -1..+5 (``tile_r-3_c-1`` first) | -1 | 1 |
+    | 40 | enemy1_dx | nearest enemy's x minus the player's / 160 px | -1 | 1 |
+    | 41 | enemy1_dy | its y minus the player's / 128 px (positive = below) | -1 | 1 |
+    | 42 | enemy1_present | 1 when an enemy is in view | 0 | 1 |
+    | 43-45 | enemy2_dx, enemy2_dy, enemy2_present | the second nearest enemy | -1 | 1 |
+
+    ## Rewards
+
+    - Progress: ``+100 * (new best x - old best x) / (flag x - start x)`` for reaching a new
+      best x position, so a run from the start to the flag earns 100 and walking back and
+      forth earns nothing.
+    - Time: ``-0.01`` every step.
+    - Coin: ``+1`` per coin (touched or bumped out of a ``?`` block).
+    - Stomp: ``+1`` per enemy stomped.
+    - Death: ``-25`` for falling into a pit, touching spikes or touching an enemy from the side.
+    - Flag: ``+50`` for reaching the flag pole.
+
+    An episode that reaches the flag of level 1 returns about 150; one that does not returns
+    at most about 125, hence the registered ``reward_threshold`` of 130.
+
+    ## Info
+
+    ``info`` holds ``x`` (player x in tiles), ``coins``, ``stomps``, ``flag`` (bool),
+    ``level``, ``time_left`` (steps), ``death`` (``""``, ``"pit"``, ``"spikes"`` or
+    ``"enemy"``) and ``score`` = whole tiles of best progress + 10 per coin + 10 per stomp
+    + 100 for the flag.
+
+    ## Starting State
+
+    The player stands still on the ``S`` tile, shifted by a uniform -2..+2 pixels; each enemy
+    starts asleep with a random direction and a speed of 30 px/s +- 10 %, all drawn from
+    ``self.np_random``. Coins and ``?`` blocks are restored.
+
+    ## Episode End
+
+    - Termination: the player dies (falls below the map, touches spikes or an enemy's side)
+      or reaches the flag (``info["flag"]`` is True).
+    - Truncation: the level's time limit runs out (level 1: 1200 steps = 40 s, level 2: 1500,
+      level 3: 1800); a time-out is not a death and costs no penalty. The registered
+      ``max_episode_steps`` is longer than every level's limit.
+
+    ## Arguments
+
+    - ``level`` (int, default 1): which level, one of 1 (gentle), 2 (wider pits, stepping stones,
+      more enemies) or 3 (running jumps, spikes, crowds); anything else is a ValueError.
+    - ``render_mode``: ``None``, ``"human"`` or ``"rgb_array"`` (320x240 frames, a camera
+      following the player, HUD with coins, time and level).
+
+    ## Version History
+
+    - v0: first version.
+
+    ## Example
+
+    >>> import gymnasium as gym
+    >>> import ggp_envs
+    >>> env = gym.make("ggp/Platformer-v0", level=1)
+    >>> obs, info = env.reset(seed=0)
+    >>> obs.shape, info["level"], info["flag"]
+    ((46,), 1, False)
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
+    width = 320
+    height = 240
+    observation_names = _OBS_NAMES
+    action_names = ("idle", "right", "right_jump", "right_run", "right_run_jump", "jump", "left")
+
+    def __init__(self, level: int = 1, render_mode: str | None = None):
+        super().__init__(render_mode)
+        if isinstance(level, bool) or not isinstance(level, (int, np.integer)) or int(level) not in LEVELS:
+            raise ValueError(f"invalid level={level!r}: expected one of {', '.join(map(str, LEVELS))}")
+        self.level_number = int(level)
+        self.level: Level = load_level(self.level_number)
+        self.action_space = spaces.Discrete(len(ACTIONS))
+        low = np.array([-1, -1, 0, 0, 0] + [-1] * N_TILES + [-1, -1, 0] * 2, dtype=np.float32)
+        high = np.ones(len(_OBS_NAMES), dtype=np.float32)
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self._build_codes()
+        self._build_space()
+        self._level_surface = None  # pygame Surface of the whole level, painted on first render
+        self._reset_state()
+
+    # -------------------------------------------------------------------------------- building
+    def _build_codes(self) -> None:
+        """The padded grid of observation codes (one flat list) for the level as it starts."""
+        lv = self.level
+        cols = lv.cols
+        self._pw = pw = cols + PAD_LEFT + PAD_RIGHT
+        rows = ROWS + PAD_TOP + PAD_BOTTOM
+        codes = [SOLID_CODE] * (pw * rows)
+        for c in range(cols):
+            floor_below = False  # a solid tile at this row or below in this column
+            for r in range(ROWS + PAD_BOTTOM - 1, -PAD_TOP - 1, -1):
+                if r >= ROWS:
+                    code = DEADLY
+                elif r < 0:
+                    code = EMPTY if floor_below else DEADLY
+                elif lv.solid(r, c):
+                    floor_below = True
+                    code = SOLID_CODE
+                elif lv.grid[r][c] == "^":
+                    code = DEADLY
+                else:
+                    code = EMPTY if floor_below else DEADLY
+                codes[(r + PAD_TOP) * pw + c + PAD_LEFT] = code
+        self._bare_codes = codes  # without coins
+        with_coins = list(codes)
+        for r, c in lv.coins:
+            with_coins[self._cell(r, c)] = COIN_CODE
+        self._start_codes = with_coins
+        self._start_items = {self._cell(r, c): "o" for r, c in lv.coins}
+        self._start_items.update({self._cell(r, c): "^" for r, c in lv.spikes})
+        self._start_blocks = frozenset(self._cell(r, c) for r, c in lv.blocks)
+
+    def _cell(self, row: int, col: int) -> int:
+        """Index of tile (row, col) in the padded code grid."""
+        return (row + PAD_TOP) * self._pw + col + PAD_LEFT
+
+    def _build_space(self) -> None:
+        """The pymunk space: static boxes for the merged solid tiles and the two side walls, one player body."""
+        space = pymunk.Space()
+        space.gravity = (0.0, 0.0)  # gravity is applied by the env (it depends on the jump button)
+        space.collision_bias = pow(1.0 - 0.8, 60.0)  # push 80 % of an overlap out per 1/60 s
+        right = self.level.cols * TILE
+        boxes = [(c0 * TILE, r0 * TILE, c1 * TILE, r1 * TILE) for c0, r0, c1, r1 in self.level.rects]
+        boxes += [(-TILE, -40 * TILE, 0, ROWS * TILE), (right, -40 * TILE, right + TILE, ROWS * TILE)]
+        for x0, y0, x1, y1 in boxes:
+            shape = pymunk.Poly(space.static_body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+            shape.friction = 0.0
+            shape.elasticity = 0.0
+            space.add(shape)
+        body = pymunk.Body(1.0, math.inf)
+        shape = pymunk.Poly.create_box(body, (2 * PLAYER_HW, 2 * PLAYER_HH))
+        shape.friction = 0.0
+        shape.elasticity = 0.0
+        space.add(body, shape)
+        self._space, self._body, self._shape = space, body, shape
+
+    def _reset_state(self, rng: np.random.Generator | None = None) -> None:
+        lv = self.level
+        sr, sc = lv.start
+        jitter = float(rng.uniform(-2.0, 2.0)) if rng is not None else 0.0
+        self._x = sc * TILE + TILE / 2 + jitter
+        self._y = (sr + 1) * TILE - PLAYER_HH
+        self._vx = self._vy = 0.0
+        self._body.position = (self._x, self._y)
+        self._body.velocity = (0.0, 0.0)
+        self._body.force = (0.0, 0.0)
+        self._on_ground = True
+        self._jumping = False  # rising from a jump with jump held since take-off
+        self._jump_input = 0  # jump button this step
+        self._rising_before = False  # moving up when this step began
+        self._prev_y = self._y  # y when this step began
+        self._facing = 1
+        self._start_x = self._x
+        self._flag_x = lv.flag[1] * TILE + TILE / 2
+        self._best_x = self._x
+        self._codes = list(self._start_codes)
+        self._items = dict(self._start_items)
+        self._blocks = set(self._start_blocks)
+        self._enemies = []  # [x, y, direction, speed, state, squash step]
+        for r, c in lv.enemies:
+            if rng is not None:
+                direction = 1 if rng.random() < 0.5 else -1
+                speed = ENEMY_SPEED * float(rng.uniform(0.9, 1.1))
+            else:
+                direction, speed = -1, ENEMY_SPEED
+            self._enemies.append([c * TILE + TILE / 2, (r + 1) * TILE - ENEMY_HH, direction, speed, ASLEEP, 0])
+        self._asleep_from = 0  # enemies[i] with i >= this are asleep (they are sorted by x)
+        self._steps = 0
+        self._coins = 0
+        self._stomps = 0
+        self._flag = False
+        self._dead = False
+        self._death = ""  # what killed the player: "pit", "spikes" or "enemy"
+        self._terminated = self._truncated = False
+        self._obs = self._observe()
+
+    def _place(self, x: float, y: float, vx: float = 0.0, vy: float = 0.0) -> None:
+        """Put the player at (x, y) pixels with velocity (vx, vy): for tests and tools."""
+        self._x, self._y, self._vx, self._vy = float(x), float(y), float(vx), float(vy)
+        self._body.position = (self._x, self._y)
+        self._body.velocity = (self._vx, self._vy)
+        self._on_ground = self._standing()
+        self._obs = self._observe()
+
+    # ------------------------------------------------------------------------------ gym API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed, options=options)
+        if self._steps:  # Chipmunk keeps some history in a space: start each episode from a new one
+            self._build_space()
+        self._reset_state(self.np_random)
+        if self.render_mode == "human":
+            self.render()
+        return self._obs.copy(), self._info()
+
+    def step(self, action):
+        a = self._action_index(action)
+        if self._terminated or self._truncated:
+            return self._finished_step(self._obs.copy(), self._terminated, self._truncated, self._info())
+        move, run, jump = ACTIONS[a]
+        if move:
+            self._facing = move
+        self._physics(move, run, jump)
+        reward = 0.0
+        x, y = self._x, self._y
+        reward += self._touch_items_and_blocks()
+        reward += self._update_enemies()
+        if x > self._best_x:
+            new_best = min(x, self._flag_x)
+            if new_best > self._best_x:
+                reward += PROGRESS_REWARD * (new_best - self._best_x) / (self._flag_x - self._start_x)
+                self._best_x = new_best
+        reward -= TIME_PENALTY
+        self._steps += 1
+        if not self._dead and y - PLAYER_HH > ROWS * TILE:
+            self._dead = True
+            self._death = "pit"
+        if self._dead:
+            reward += DEATH_PENALTY
+            self._terminated = True
+        elif x >= self._flag_x:
+            self._flag = True
+            reward += FLAG_REWARD
+            self._terminated = True
+        elif self._steps >= self.level.time_limit:
+            self._truncated = True
+        self._obs = self._observe()
+        if self.render_mode == "human":
+            self.render()
+        return self._obs.copy(), reward, self._terminated, self._truncated, self._info()
+
+    def _info(self) -> dict:
+        progress = (self._best_x - self._start_x) / TILE
+        return {
+            "x": self._x / TILE,
+            "coins": self._coins,
+            "stomps": self._stomps,
+            "flag": self._flag,
+            "level": self.level_number,
+            "time_left": self.level.time_limit - self._steps,
+            "death": self._death,
+            "score": int(progress) + 10 * self._coins + 10 * self._stomps + (100 if self._flag else 0),
+        }
+
+    # -------------------------------------------------------------------------------- rules
+    def _physics(self, move: int, run: int, jump: int) -> None:
+        """Move the player through the pymunk space for one env step (SUBSTEPS pymunk steps)."""
+        # The hot loop calls Chipmunk through pymunk's own cffi binding: the same functions
+        # pymunk's Body/Space properties call, without building a Vec2d per read (2x faster).
+        sp, bp, shp = self._space._space, self._body._body, self._shape._shape
+        # Re-adding the player drops the cached contacts, so a step depends only on position and
+        # velocity: a pickled copy (whose contacts pymunk rebuilds inexactly) continues identically.
+        _cp.cpSpaceRemoveShape(sp, shp)
+        _cp.cpSpaceAddShape(sp, shp)
+        on_ground = self._on_ground
+        target = move * (RUN_SPEED if run else WALK_SPEED)
+        dt = DT / SUBSTEPS
+        inv_dt = 1.0 / dt
+        self._rising_before = self._vy < 0.0
+        self._prev_y = self._y
+        self._jump_input = jump
+        jump_now = bool(jump and on_ground)
+        if jump_now:
+            self._jumping = True
+        elif self._jumping and not jump:
+            self._jumping = False
+        for _ in range(SUBSTEPS):
+            v = _cp.cpBodyGetVelocity(bp)
+            vx, vy = v.x, v.y
+            if move:
+                if vx * move < 0.0:
+                    accel = SKID if on_ground else ACCEL_AIR
+                elif abs(vx) < abs(target):
+                    accel = ACCEL_GROUND if on_ground else ACCEL_AIR
+                else:
+                    accel = FRICTION if on_ground else 0.0
+                nvx = _approach(vx, target, accel * dt)
+            elif on_ground:
+                nvx = _approach(vx, 0.0, FRICTION * dt)
+            else:
+                nvx = vx
+            if jump_now:
+                nvy = -JUMP_SPEED
+                jump_now = False
+            else:
+                if self._jumping and vy >= 0.0:
+                    self._jumping = False
+                nvy = vy + (GRAVITY_HELD if self._jumping else GRAVITY) * dt
+                if nvy > MAX_FALL:
+                    nvy = MAX_FALL
+            _cp.cpBodySetForce(bp, ((nvx - vx) * inv_dt, (nvy - vy) * inv_dt))
+            _cp.cpSpaceStep(sp, dt)
+        p = _cp.cpBodyGetPosition(bp)
+        v = _cp.cpBodyGetVelocity(bp)
+        self._x, self._y, self._vx, self._vy = p.x, p.y, v.x, v.y
+        self._on_ground = self._standing()
+
+    def _standing(self) -> bool:
+        """Whether the player's feet rest on a solid tile (tile test, a little under the feet)."""
+        if self._vy < -1.0:
+            return False
+        codes, pw = self._codes, self._pw
+        row = int((self._y + PLAYER_HH + 1.5) // TILE)
+        if row < -PAD_TOP or row >= ROWS + PAD_BOTTOM:
+            return False
+        base = (row + PAD_TOP) * pw + PAD_LEFT
+        left = int((self._x - PLAYER_HW + 2.0) // TILE)
+        right = int((self._x + PLAYER_HW - 2.0) // TILE)
+        return (codes[base + max(left, -PAD_LEFT)] == SOLID_CODE) or (
+            codes[base + min(right, self._pw - PAD_LEFT - 1)] == SOLID_CODE
+        )
+
+    def _touch_items_and_blocks(self) -> float:
+        """Coins and spikes the player overlaps; a ``?`` block bumped from below. Returns the reward."""
+        reward = 0.0
+        x, y = self._x, self._y
+        items = self._items
+        if items:
+            pw = self._pw
+            left = int((x - PLAYER_HW) // TILE) + PAD_LEFT
+            right = int((x + PLAYER_HW) // TILE) + PAD_LEFT
+            top = int((y - PLAYER_HH) // TILE) + PAD_TOP
+            bottom = int((y + PLAYER_HH) // TILE) + PAD_TOP
+            keys = {top * pw + left, top * pw + right, bottom * pw + left, bottom * pw + right}
+            for key in keys:
+                kind = items.get(key)
+                if kind is None:
+                    continue
+                if kind == "o":
+                    del items[key]
+                    self._codes[key] = self._bare_codes[key]
+                    self._coins += 1
+                    reward += COIN_REWARD
+                elif y + PLAYER_HH > (key // pw - PAD_TOP) * TILE + TILE / 2:  # spikes: the lower half
+                    self._dead = True
+                    self._death = "spikes"
+        if self._blocks and self._rising_before and self._vy > -1.0:  # the rise stopped: a ceiling?
+            head = y - PLAYER_HH
+            row = int((head - 2.0) // TILE)
+            key = self._cell(row, int(x // TILE))
+            if head - (row + 1) * TILE < 2.5 and key in self._blocks:
+                self._blocks.discard(key)
+                self._coins += 1
+                reward += COIN_REWARD
+        return reward
+
+    def _update_enemies(self) -> float:
+        """Wake, walk and collide the enemies; finds the two nearest for the observation."""
+        enemies = self._enemies
+        x, y = self._x, self._y
+        n = len(enemies)
+        i = self._asleep_from
+        while i < n and enemies[i][0] - x < ENEMY_WAKE:
+            enemies[i][4] = WALKING
+            i += 1
+        self._asleep_from = i
+        codes, pw = self._codes, self._pw
+        step_dt = DT
+        reward = 0.0
+        prev_feet = self._prev_y + PLAYER_HH  # where the feet were before this step
+        stomped = False
+        for k in range(i):
+            e = enemies[k]
+            if e[4] != WALKING:
+                continue
+            ex, ey, d = e[0], e[1], e[2]
+            if ex < x - 2 * ENEMY_WAKE:
+                e[4] = GONE
+                continue
+            nx = ex + d * e[3] * step_dt
+            front = int((nx + d * ENEMY_HW) // TILE)
+            row = int(ey // TILE)
+            base = (row + PAD_TOP) * pw + PAD_LEFT + front
+            ahead = codes[base]
+            if ahead == SOLID_CODE or ahead == DEADLY or codes[base + pw] != SOLID_CODE:  # wall, spikes, ledge
+                e[2] = -d
+            else:
+                e[0] = ex = nx
+            if abs(ex - x) < PLAYER_HW + ENEMY_HW and abs(ey - y) < PLAYER_HH + ENEMY_HH and not self._dead:
+                if self._vy > 0.0 and (y < ey or prev_feet <= ey - ENEMY_HH + 6.0):  # falling onto it
+                    e[4] = SQUASHED
+                    e[5] = self._steps
+                    self._stomps += 1
+                    reward += STOMP_REWARD
+                    stomped = True
+                elif not stomped:
+                    self._dead = True
+                    self._death = "enemy"
+        if stomped:  # bounce; holding jump bounces as high as a jump, and holding it on keeps rising
+            self._jumping = True
+            self._vy = -(JUMP_SPEED if self._jump_input else BOUNCE_SPEED)
+            self._body.velocity = (self._vx, self._vy)
+            self._on_ground = False
+        return reward
+
+    def _observe(self) -> np.ndarray:
+        x, y = self._x, self._y
+        row = int(y // TILE)
+        row = -1 if row < -1 else (ROWS + 1 if row > ROWS + 1 else row)
+        col = int(x // TILE)
+        col = -1 if col < -1 else (self.level.cols - 1 if col > self.level.cols - 1 else col)
+        base = (row + PAD_TOP) * self._pw + col + PAD_LEFT
+        codes = self._codes
+        pw = self._pw
+        b = base + WIN_ROWS[0] * pw + WIN_COLS[0]
+        w = len(WIN_COLS)
+        tiles = codes[b : b + w] + codes[b + pw : b + pw + w] + codes[b + 2 * pw : b + 2 * pw + w]
+        tiles += codes[b + 3 * pw : b + 3 * pw + w] + codes[b + 4 * pw : b + 4 * pw + w]
+        vx = self._vx / RUN_SPEED
+        vy = self._vy / MAX_FALL
+        height = (ROWS * TILE - y - PLAYER_HH) / (ROWS * TILE)
+        # the two nearest walking enemies in view
+        d1 = d2 = math.inf
+        e1 = e2 = (0.0, 0.0, 0.0)
+        for k in range(self._asleep_from):
+            e = self._enemies[k]
+            if e[4] != WALKING:
+                continue
+            dx, dy = e[0] - x, e[1] - y
+            if -ENEMY_VIEW_X < dx < ENEMY_VIEW_X and -ENEMY_VIEW_Y < dy < ENEMY_VIEW_Y:
+                d = dx * dx + dy * dy
+                if d < d1:
+                    d2, e2 = d1, e1
+                    d1, e1 = d, (dx / ENEMY_VIEW_X, dy / ENEMY_VIEW_Y, 1.0)
+                elif d < d2:
+                    d2, e2 = d, (dx / ENEMY_VIEW_X, dy / ENEMY_VIEW_Y, 1.0)
+        return np.array(
+            [
+                -1.0 if vx < -1.0 else (1.0 if vx > 1.0 else vx),
+                -1.0 if vy < -1.0 else (1.0 if vy > 1.0 else vy),
+                1.0 if self._on_ground else 0.0,
+                0.0 if height < 0.0 else (1.0 if height > 1.0 else height),
+                (x % TILE) / TILE,
+                *tiles,
+                *e1,
+                *e2,
+            ],
+            dtype=np.float32,
+        )
+
+    # ------------------------------------------------------------------------------ drawing
+    def __getstate__(self):
+        state = super().__getstate__()
+        state["_level_surface"] = None
+        return state
+
+    def _draw(self, surface) -> None:
+        from . import draw
+
+        pygame = self._pygame()
+        if self._level_surface is None:
+            self._level_surface = draw.paint_level(pygame, self.level)
+        level_w = self.level.cols * TILE
+        cam = int(min(max(self._x - 8 * TILE, 0), level_w - self.width))
+        surface.blit(self._level_surface, (0, 0), (cam, 0, self.width, self.height))
+        for r, c in self.level.coins:
+            if self._cell(r, c) in self._items and cam - TILE < c * TILE < cam + self.width:
+                draw.draw_coin(pygame, surface, c * TILE - cam, r * TILE)
+        for r, c in self.level.blocks:
+            if self._cell(r, c) in self._blocks and cam - TILE < c * TILE < cam + self.width:
+                draw.draw_block(pygame, surface, c * TILE - cam, r * TILE)
+        for e in self._enemies:
+            squashed = e[4] == SQUASHED and self._steps - e[5] < SQUASH_STEPS
+            if (e[4] in (ASLEEP, WALKING) or squashed) and cam - TILE < e[0] < cam + self.width + TILE:
+                draw.draw_enemy(pygame, surface, int(e[0]) - cam, int(e[1]), int(ENEMY_HW), squashed, self._steps)
+        draw.draw_player(
+            pygame, surface, int(self._x) - cam, int(self._y), int(PLAYER_HW), int(PLAYER_HH), self._facing, self._dead
+        )
+        time_left = max(self.level.time_limit - self._steps, 0) // 30
+        self._text(surface, f"COINS {self._coins:02d}", (6, 4), 18)
+        self._text(surface, f"LEVEL {self.level_number}", (130, 4), 18)
+        self._text(surface, f"TIME {time_left:03d}", (250, 4), 18)
+        if self._flag:
+            self._text(surface, "COURSE CLEAR!", (110, 100), 24)
+
+
+def _tile(obs: np.ndarray, dr: int, dc: int) -> float:
+    """The tile-window entry ``dr`` rows below and ``dc`` columns ahead of the player's tile."""
+    return obs[I_TILES + (dr - WIN_ROWS[0]) * len(WIN_COLS) + dc - WIN_COLS[0]]
+
+
+def heuristic(obs: np.ndarray) -> int:
+    """A scripted player that reads only the observation.
+
+    It runs right. Standing, it jumps when a wall, a pit or spikes is within two tiles ahead or
+    an enemy is 1.25..3 tiles in front at its height or below ahead, and backs off from an
+    enemy closer than that. In the air it holds jump while rising only when a wall, a pit or an
+    enemy is ahead (else the jump stays a short hop).
+    """
+    enemies = [
+        (obs[k] * ENEMY_VIEW_X, obs[k + 1] * ENEMY_VIEW_Y) for k in (I_ENEMIES, I_ENEMIES + 3) if obs[k + 2] > 0.5
+    ]
+    if obs[2] < 0.5:  # in the air: hold jump while rising only to clear a wall, a pit or an enemy
+        high = any(_tile(obs, dr, dc) == SOLID_CODE for dr in (-2, -1, 0) for dc in (1, 2, 3))
+        far = any(_tile(obs, 1, dc) == DEADLY for dc in (0, 1, 2, 3))
+        enemy = any(0.0 < dx < 5 * TILE and -2 * TILE < dy < 5 * TILE for dx, dy in enemies)
+        return 4 if obs[1] < 0.0 and (high or far or enemy) else 3
+    wall = any(_tile(obs, dr, dc) == SOLID_CODE for dr in (0, -1) for dc in (1, 2))
+    hazard = any(_tile(obs, dr, dc) == DEADLY for dr in (0, 1) for dc in (1, 2))
+    enemy = False
+    for dx, dy in enemies:
+        if 0.0 < dx < 1.25 * TILE and abs(dy) < TILE:  # too close to jump over: back off
+            return 6
+        if 0.0 < dx < 3 * TILE and abs(dy) < TILE or -TILE < dx < 5 * TILE and TILE < dy < 5 * TILE:
+            enemy = True  # in front at the same height, or below ahead: jump (over or onto it)
+    return 4 if wall or hazard or enemy else 3
