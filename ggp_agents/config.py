@@ -80,6 +80,8 @@ class Config:
             meta = f.metadata
             typ = _type_name(f.type)
             name = f"{type(self).__name__}.{f.name}"
+            if value is None and "None" in str(f.type):
+                continue  # an optional field left unset
             if typ == "float" and isinstance(value, int) and not isinstance(value, bool):
                 object.__setattr__(self, f.name, float(value))
                 value = float(value)
@@ -169,6 +171,6 @@ def _to_toml(d: dict) -> str:
     lines = []
     for key, value in d.items():
         if value is None:
-            continue  # TOML has no null; a missing key keeps the default
+            continue  # TOML has no null: a missing key means the default, so only None defaults round-trip
         lines.append(f"{key} = {json.dumps(value)}")
     return "\n".join(lines) + "\n"

@@ -23,13 +23,15 @@ import numpy as np
 __all__ = ["ACTIVATIONS", "Network", "NetworkBatch", "stack"]
 
 
+# Sigmoids are written through tanh, 1 / (1 + exp(-z)) = (1 + tanh(z / 2)) / 2: the same function,
+# with no overflow for large |z| and no clipping (np.clip costs more than the rest on small arrays).
 def _neat_sigmoid(x):
-    # The NEAT paper's steepened sigmoid 1 / (1 + exp(-4.9 x)), clipped so exp never overflows.
-    return 1.0 / (1.0 + np.exp(-4.9 * np.clip(x, -60.0, 60.0)))
+    # The NEAT paper's steepened sigmoid 1 / (1 + exp(-4.9 x)).
+    return 0.5 + 0.5 * np.tanh(2.45 * x)
 
 
 def _sigmoid(x):
-    return 1.0 / (1.0 + np.exp(-np.clip(x, -60.0, 60.0)))
+    return 0.5 + 0.5 * np.tanh(0.5 * x)
 
 
 #: Activation functions by name. ``neat_sigmoid`` is the NEAT paper's slope-4.9 sigmoid.
@@ -96,9 +98,20 @@ class Network:
     def activate(self, x) -> np.ndarray:
         """Outputs for one input vector of length ``n_inputs``."""
         x = np.asarray(x, dtype=np.float64)
-        if x.ndim != 1:
-            raise ValueError(f"activate takes one input vector of length {self.n_inputs}; got shape {x.shape} (use activate_batch)")
-        return self.activate_batch(x[None, :])[0]
+        if x.shape != (self.n_inputs,):
+            if x.ndim != 1:
+                raise ValueError(f"activate takes one input vector of length {self.n_inputs}; got shape {x.shape} (use activate_batch)")
+            self._check_width(x)
+        # The same computation as activate_batch on one row, without the batch axis (a hot path:
+        # trainers call it once per env step).
+        last = len(self.weights) - 1
+        v = x
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            out = v @ w + b
+            if i == last:
+                return ACTIVATIONS[self.output_activation](out)
+            v = np.concatenate((v, ACTIVATIONS[self.hidden_activation](out)))
+        raise AssertionError("unreachable")
 
     def activate_batch(self, X) -> np.ndarray:
         """Outputs of shape ``(B, n_outputs)`` for inputs of shape ``(B, n_inputs)``."""
