@@ -28,4 +28,13 @@ for _id, _kwargs in ENVS.items():
     if _id not in registry:
         register(id=_id, **{k: v for k, v in _kwargs.items() if v is not None})
 
+import os as _os  # noqa: E402
+
+_audio = _os.environ.get("SDL_AUDIODRIVER")
+from ggp_envs.pong_v0 import register_pettingzoo as _register_pettingzoo  # noqa: E402
+
+if _audio is not None:  # importing pettingzoo overwrites it with "dsp"; keep the user's choice
+    _os.environ["SDL_AUDIODRIVER"] = _audio
+_register_pettingzoo()  # "ggp/pong_v0" in PettingZoo's registry (PettingZoo >= 1.28)
+
 __all__ = ["ENVS", "__version__"]

@@ -10,15 +10,10 @@ from gymnasium import spaces
 
 from ggp_envs._base import GameEnv, check_range
 from ggp_envs.pong import rules as R
+from ggp_envs.pong.draw import court, draw_pong
 from ggp_envs.pong.rules import ComputerPaddle, PongRules
 
 __all__ = ["PongEnv", "heuristic"]
-
-_BG = (16, 20, 28)
-_LINE = (90, 96, 110)
-_AGENT = (110, 200, 255)
-_COMPUTER = (255, 140, 110)
-_BALL = (250, 250, 240)
 
 
 class PongEnv(GameEnv):
@@ -157,25 +152,9 @@ class PongEnv(GameEnv):
 
     # ---------------------------------------------------------------- drawing
     def _draw(self, surface) -> None:
-        pygame = self._pygame()
         if self._background is None:
-            bg = pygame.Surface((self.width, self.height))
-            bg.fill(_BG)
-            pygame.draw.line(bg, _LINE, (0, 0), (self.width, 0), 1)
-            pygame.draw.line(bg, _LINE, (0, self.height - 1), (self.width, self.height - 1), 1)
-            cx = self.width // 2 - 1
-            for y in range(4, self.height, 16):
-                bg.fill(_LINE, (cx, y, 2, 8))
-            self._background = bg
-        surface.blit(self._background, (0, 0))
-        r = self.rules
-        half = int(R.PADDLE_HALF)
-        surface.fill(_AGENT, (R.PADDLE_INSET, int(r.ly) - half, R.PADDLE_W, 2 * half))
-        surface.fill(_COMPUTER, (int(R.RIGHT_FACE), int(r.ry) - half, R.PADDLE_W, 2 * half))
-        b = int(R.BALL_R)
-        surface.fill(_BALL, (int(r.bx) - b, int(r.by) - b, 2 * b, 2 * b))
-        self._text(surface, str(r.score_left), (self.width // 2 - 40, 8), 32, _AGENT)
-        self._text(surface, str(r.score_right), (self.width // 2 + 26, 8), 32, _COMPUTER)
+            self._background = court()
+        draw_pong(surface, self.rules, self._background, self._text)
 
     def __getstate__(self):
         state = super().__getstate__()

@@ -1,0 +1,122 @@
+"""``champion.json``: a trained player as versioned data, and loading it back safely.
+
+Schema (``format_version`` 1)::
+
+    {
+      "format": "ggp-champion", "format_version": 1, "ggp_version": "0.1.0",
+      "algorithm": "neat" | "cne",
+      "env_id": "ggp/FlappyBird-v0", "env_kwargs": {...},
+      "spaces": {"observation": <signature>, "action": <signature>},
+      "network": <Network.to_dict()>,   # what plays
+      "genome": <the algorithm's candidate as data>,
+      "fitness": <training fitness>, "heldout": {"episodes", "mean", "std", "fitness_key"},
+      "seed": <run seed>, "generation": <generations trained>
+    }
+
+A file that is missing, truncated, not JSON, of another format or version, or whose env's spaces
+differ from the ones it was trained on is refused with an error that says which.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from ggp_agents import __version__
+from ggp_agents.config import atomic_write_text
+from ggp_agents.evaluation import evaluate_candidate, make_env
+from ggp_agents.network import Network
+from ggp_agents.spaces import SpaceAdapter
+
+__all__ = ["Champion", "load_champion", "save_champion"]
+
+FORMAT = "ggp-champion"
+FORMAT_VERSION = 1
+_REQUIRED = ("algorithm", "env_id", "env_kwargs", "spaces", "network", "fitness", "seed")
+
+
+def save_champion(path, *, algorithm, env_id, env_kwargs, adapter: SpaceAdapter, network: Network, genome, fitness, heldout, seed, generation) -> None:
+    data = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "ggp_version": __version__,
+        "algorithm": algorithm,
+        "env_id": env_id,
+        "env_kwargs": env_kwargs,
+        "spaces": adapter.signature(),
+        "network": network.to_dict(),
+        "genome": genome,
+        "fitness": fitness,
+        "heldout": heldout,
+        "seed": seed,
+        "generation": generation,
+    }
+    atomic_write_text(path, json.dumps(data) + "\n")
+
+
+@dataclass
+class Champion:
+    """A loaded champion: its network, what it was trained on, and a policy for that env."""
+
+    data: dict
+    network: Network
+    path: Path
+
+    @property
+    def env_id(self) -> str:
+        return self.data["env_id"]
+
+    @property
+    def env_kwargs(self) -> dict:
+        return dict(self.data["env_kwargs"])
+
+    def make_env(self, render_mode: str | None = None, check: bool = True):
+        """The env it was trained on, with an adapter; its spaces are checked against the file's."""
+        env = make_env(self.env_id, self.env_kwargs, render_mode=render_mode)
+        adapter = SpaceAdapter(env.observation_space, env.action_space, self.network.output_activation)
+        if check and adapter.signature() != self.data["spaces"]:
+            env.close()
+            raise ValueError(
+                f"{self.path}: the env {self.env_id} with {self.env_kwargs} now has spaces "
+                f"{adapter.signature()}, but the champion was trained on {self.data['spaces']}"
+            )
+        return env, adapter
+
+    def act(self, adapter: SpaceAdapter, obs):
+        return adapter.decode(self.network.activate(adapter.encode(obs)))
+
+    def evaluate(self, episodes: int = 10, seed: int = 0, fitness_key: str | None = "default") -> list[float]:
+        """Fitness of one episode per seed ``seed, seed+1, ...`` (the training fitness_key by default)."""
+        if fitness_key == "default":
+            fitness_key = (self.data.get("heldout") or {}).get("fitness_key")
+        env, adapter = self.make_env()
+        try:
+            return [evaluate_candidate(env, adapter, self.network, [seed + i], fitness_key)[0] for i in range(episodes)]
+        finally:
+            env.close()
+
+
+def load_champion(path: str | os.PathLike) -> Champion:
+    path = Path(path)
+    if path.is_dir():
+        path = path / "champion.json"
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise FileNotFoundError(f"champion file not found: {path}") from None
+    try:
+        data = json.loads(text)
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ValueError(f"{path} is not a valid champion file (corrupt or truncated JSON: {e})") from None
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        found = data.get("format") if isinstance(data, dict) else type(data).__name__
+        raise ValueError(f"{path} is not a ggp champion file: expected format {FORMAT!r}, found {found!r}")
+    if data.get("format_version") != FORMAT_VERSION:
+        raise ValueError(f"{path} has format_version {data.get('format_version')!r}; this ggp reads version {FORMAT_VERSION}")
+    missing = [k for k in _REQUIRED if k not in data]
+    if missing:
+        raise ValueError(f"{path} is missing field(s) {', '.join(missing)}")
+    network = Network.from_dict(data["network"])
+    return Champion(data, network, path)

@@ -1,0 +1,483 @@
+"""The ``ggp`` command line: list envs, train by env id, resume a run, evaluate and watch champions.
+
+::
+
+    ggp envs [--all]                       the ids you can train on, with their spaces
+    ggp train ENV_ID [options]             evolve a player (see ``ggp train --help``)
+    ggp resume RUN_DIR [--generations N]   continue a run from its last checkpoint
+    ggp eval CHAMPION [--episodes N]       fitness of a saved champion on seeds S, S+1, ...
+    ggp play CHAMPION [--episodes N]       watch a champion play in a window
+
+Exit codes: 0 done; 1 the work failed (a corrupt or foreign file, an env that cannot be made,
+an evaluation that failed); 2 the command line is wrong (an unknown option, env id or choice, a
+value out of range, a malformed ``--env-arg``); 130 interrupted by Ctrl-C. An expected error is
+one line on stderr, ``ggp: error: <message>``, never a traceback.
+
+Help texts and defaults of the training options come from :class:`ggp_agents.TrainConfig`'s field
+docs, so the command line and the Python API cannot drift apart.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import re
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import gymnasium as gym
+
+from ggp_agents import __version__
+
+__all__ = ["main", "parse_env_args"]
+
+
+class UsageError(Exception):
+    """The command line asks for something invalid (exit code 2)."""
+
+
+class CommandError(Exception):
+    """The work failed for a reason the message explains (exit code 1)."""
+
+
+# ---------------------------------------------------------------------------- helpers
+
+
+def parse_env_args(items: list[str] | None) -> dict:
+    """``["gap_size=120", "name=foo"]`` -> ``{"gap_size": 120, "name": "foo"}``.
+
+    A value is read as JSON when it parses (numbers, ``true``/``false``, ``null``, lists,
+    objects, quoted strings) and is kept as a plain string otherwise. An item without ``=``, with
+    an empty key or a key given twice is a ValueError naming it.
+    """
+    kwargs: dict = {}
+    for item in items or []:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ValueError(f"--env-arg {item!r} is not KEY=VALUE (for example --env-arg gap_size=120)")
+        if key in kwargs:
+            raise ValueError(f"--env-arg {key} is given twice")
+        try:
+            kwargs[key] = json.loads(text)
+        except ValueError:
+            kwargs[key] = text
+    return kwargs
+
+
+def _num(x: float) -> str:
+    """A fitness for people: integers without decimals, others with two."""
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "n/a"
+    x = float(x)
+    if x.is_integer() and abs(x) < 1e15:
+        return str(int(x))
+    return f"{x:.2f}"
+
+
+def _plural(n, word: str) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
+def _table(header: list[str], rows: list[list[str]], right: set[int] = frozenset()) -> str:
+    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
+
+    def line(cells):
+        return "  ".join(str(c).rjust(w) if i in right else str(c).ljust(w) for i, (c, w) in enumerate(zip(cells, widths))).rstrip()
+
+    return "\n".join([line(header), line(["-" * w for w in widths]), *map(line, rows)])
+
+
+def _space(space: gym.Space) -> str:
+    """A one-cell description of a space (Gymnasium's own str spells out every Box bound)."""
+    import numpy as np
+    from gymnasium import spaces
+
+    if isinstance(space, spaces.Box):
+        lo, hi = np.unique(space.low), np.unique(space.high)
+        if lo.size == 1 and hi.size == 1:
+            return f"Box({_num(lo[0])}, {_num(hi[0])}, {tuple(space.shape)}, {space.dtype})"
+        return f"Box({tuple(space.shape)}, {space.dtype})"
+    if isinstance(space, spaces.Discrete):
+        return f"Discrete({space.n})" if space.start == 0 else f"Discrete({space.n}, start={space.start})"
+    if isinstance(space, spaces.MultiDiscrete):
+        return f"MultiDiscrete({space.nvec.tolist()})"
+    if isinstance(space, spaces.Dict):
+        return "Dict(" + ", ".join(f"{k}: {_space(v)}" for k, v in space.spaces.items()) + ")"
+    if isinstance(space, spaces.Tuple):
+        return "Tuple(" + ", ".join(_space(s) for s in space.spaces) + ")"
+    return str(space)
+
+
+# ------------------------------------------------------------------------------ envs
+
+
+def _listed(spec, everything: bool) -> bool:
+    if everything:
+        return True
+    entry = spec.entry_point if isinstance(spec.entry_point, str) else ""
+    return spec.id.startswith("ggp/") or entry.startswith("gymnasium.envs.classic_control")
+
+
+def cmd_envs(args) -> int:
+    from ggp_agents.evaluation import make_env
+    from ggp_agents.spaces import SpaceAdapter, UnsupportedSpace
+
+    import ggp_envs  # noqa: F401  (registers our games)
+
+    rows, skipped = [], []
+    for env_id in sorted(gym.registry, key=lambda i: (not i.startswith("ggp/"), i.lower())):
+        spec = gym.registry[env_id]
+        if not _listed(spec, args.all):
+            continue
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                env = make_env(env_id)
+        except Exception as e:  # a missing extra (box2d, mujoco, jax...) or a broken third-party env
+            skipped.append((env_id, f"{type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}"))
+            continue
+        try:
+            adapter = SpaceAdapter(env.observation_space, env.action_space)
+            sizes = [str(adapter.n_inputs), str(adapter.n_outputs)]
+        except UnsupportedSpace:
+            sizes = ["unsupported", ""]
+        threshold = "" if spec.reward_threshold is None else _num(spec.reward_threshold)
+        rows.append([env_id, _space(env.observation_space), _space(env.action_space), *sizes, threshold])
+        env.close()
+    print(_table(["id", "observation", "action", "inputs", "outputs", "threshold"], rows, right={3, 4, 5}))
+    if not args.all:
+        print("\n(ours and Gymnasium's classic control; `ggp envs --all` lists every registered id)")
+    by_reason: dict[str, list[str]] = {}
+    for env_id, why in skipped:
+        by_reason.setdefault(why, []).append(env_id)
+    for why, ids in by_reason.items():
+        print(f"note: skipped {len(ids)} id(s) that cannot be made here ({why}): {', '.join(ids)}", file=sys.stderr)
+    return 0
+
+
+# ----------------------------------------------------------------------------- train
+
+
+def _train_fields() -> dict:
+    from ggp_agents.trainer import TrainConfig
+
+    return {f.name: f for f in dataclasses.fields(TrainConfig)}
+
+
+def _add_setting(parser, name: str, metavar: str | None = None, **kw) -> None:
+    """The option ``_FLAGS[name]`` for the TrainConfig field ``name``, its help and default from the field."""
+    field = _train_fields()[name]
+    doc, default = field.metadata.get("doc", ""), field.default
+    # "... (None: no limit)" says what None means; on the command line None is only ever the default
+    if m := re.search(r"(\s*\(|;\s*)None: ([^()]*)\)$", doc):
+        doc = doc[: m.start()] + ("" if m.group(1).strip() == "(" else ")")
+        if default is None:
+            default = m.group(2)
+    help_text = f"{doc} (default: {default})".replace("%", "%%")
+    parser.add_argument(_FLAGS[name], dest=name, metavar=metavar, default=None, help=help_text, **kw)
+
+
+def _checked_settings(args, names) -> dict:
+    """The TrainConfig fields given on the command line, each validated (a bad one is a usage error)."""
+    from ggp_agents.trainer import TrainConfig
+
+    settings = {n: getattr(args, n) for n in names if getattr(args, n, None) is not None}
+    for name, value in settings.items():
+        try:
+            TrainConfig.from_dict({name: value})
+        except ValueError as e:
+            raise UsageError(f"argument {_FLAGS[name]}: {e}") from None
+    return settings
+
+
+def _algorithm_config(algorithm: str, path: str | None, pop_size: int | None):
+    """The algorithm's config from ``--config`` (a file problem is a runtime error) and ``--pop-size``."""
+    from ggp_agents.trainer import algorithm_config
+
+    cfg = algorithm_config(algorithm, path)
+    if pop_size is not None:
+        try:
+            cfg = cfg.replace(pop_size=pop_size)
+        except ValueError as e:
+            raise UsageError(f"argument --pop-size: {e}") from None
+    return cfg
+
+
+#: The TrainConfig fields ``ggp train`` sets, and their options.
+_FLAGS = {
+    "algorithm": "--algo", "generations": "--generations", "episodes": "--episodes", "seed": "--seed",
+    "workers": "--workers", "backend": "--backend", "address": "--address", "time_limit": "--time-limit",
+    "fitness_threshold": "--threshold", "fitness_key": "--fitness-key", "heldout_episodes": "--heldout-episodes",
+    "checkpoint_every": "--checkpoint-every", "keep_checkpoints": "--keep-checkpoints",
+}
+
+
+def cmd_train(args) -> int:
+    from ggp_agents import train
+    from ggp_agents.evaluation import resolve_env_id
+
+    try:
+        env_kwargs = parse_env_args(args.env_arg)
+        resolve_env_id(args.env_id)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    settings = _checked_settings(args, _FLAGS)
+    if args.time_limit is not None and args.generations is None:
+        settings["generations"] = None  # a time budget alone: no generation limit
+    algorithm = settings.pop("algorithm", "neat")
+    config = _algorithm_config(algorithm, args.config, args.pop_size)
+    start = time.perf_counter()
+    result = train(
+        args.env_id, algorithm, config=config, env_kwargs=env_kwargs, out=args.out, progress=not args.quiet, **settings
+    )
+    _print_summary(result, time.perf_counter() - start)
+    return 0
+
+
+def cmd_resume(args) -> int:
+    from ggp_agents import resume
+
+    overrides = _checked_settings(args, ("generations", "time_limit", "fitness_threshold"))
+    start = time.perf_counter()
+    result = resume(args.run_dir, progress=not args.quiet, **overrides)
+    _print_summary(result, time.perf_counter() - start)
+    return 0
+
+
+def _print_summary(result, wall: float) -> None:
+    run_dir = Path(result.run_dir)
+    try:
+        meta = json.loads((run_dir / "config.json").read_text(encoding="utf-8"))
+        title = f"{meta['env_id']} with {meta['train']['algorithm']}, seed {meta['train']['seed']}"
+        heldout_n = meta["train"]["heldout_episodes"]
+        time_limit = meta["train"].get("time_limit")
+    except (OSError, ValueError, KeyError):
+        title, heldout_n, time_limit = str(run_dir), None, None
+    if heldout_n:
+        heldout = f"{_num(result.heldout_mean)} ± {_num(result.heldout_std)} over {heldout_n} episodes on fresh seeds"
+    else:
+        heldout = "not evaluated (--heldout-episodes 0)"
+    champion = run_dir / "champion.json"
+    rows = [
+        ("generations", f"{result.generations}"),
+        ("evaluations", f"{result.evaluations:,} ({result.env_steps:,} env steps)"),
+        ("wall time", f"{wall:.1f} s"),
+        ("training time", f"{result.elapsed:.1f} s (all generations, across resumes)"),
+        ("best training fitness", _num(result.fitness)),
+        ("held-out fitness", heldout),
+        ("stopped by", result.stopped_by.replace("_", " ")),
+        ("run directory", str(run_dir)),
+        ("champion", str(champion)),
+    ]
+    width = max(len(k) for k, _ in rows)
+    print(f"\ntrained {title}")
+    for key, value in rows:
+        print(f"  {key.ljust(width)}  {value}")
+    print("\nnext:")
+    print(f"  ggp eval {champion}")
+    print(f"  ggp play {champion}")
+    if result.stopped_by == "generations":
+        print(f"  ggp resume {run_dir} --generations {2 * result.generations}    (train on)")
+    elif result.stopped_by == "time_limit" and time_limit:
+        print(f"  ggp resume {run_dir} --time-limit {_num(2 * time_limit)}    (train on)")
+
+
+# ------------------------------------------------------------------------ eval, play
+
+
+class _EpisodeRecorder(gym.Wrapper):
+    """Keeps the current episode's return and last ``info``, for the per-episode table."""
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self.episode_return, self.last_info = 0.0, info
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self.episode_return += float(reward)
+        self.last_info = info
+        return obs, reward, terminated, truncated, info
+
+
+def _play_episodes(args, render_mode: str | None) -> tuple[list[float], list[list[str]], list[str]]:
+    """Play ``args.episodes`` episodes of ``args.champion``: the fitnesses and a table of them.
+
+    The fitness of an episode is :func:`ggp_agents.evaluation.run_episode`'s, with the
+    champion's training ``fitness_key``: the same figure training and ``Champion.evaluate`` use.
+    """
+    from ggp_agents import load_champion
+    from ggp_agents.evaluation import run_episode
+
+    if args.episodes < 1:
+        raise UsageError(f"argument --episodes: expected at least 1, got {args.episodes}")
+    if args.seed < 0:
+        raise UsageError(f"argument --seed: expected a seed >= 0, got {args.seed}")
+    champion = load_champion(args.champion)
+    d = champion.data
+    fitness_key = (d.get("heldout") or {}).get("fitness_key")
+    kwargs = f" {champion.env_kwargs}" if champion.env_kwargs else ""
+    print(f"{champion.path}: {d['algorithm']} champion for {champion.env_id}{kwargs}, "
+          f"trained {_plural(d.get('generation', '?'), 'generation')}, training fitness {_num(d['fitness'])}")
+    env, adapter = champion.make_env(render_mode=render_mode)
+    env = _EpisodeRecorder(env)
+    fitnesses, rows = [], []
+    try:
+        for i in range(args.episodes):
+            seed = args.seed + i
+            fitness, steps = run_episode(env, adapter, champion.network, seed, fitness_key)
+            fitnesses.append(fitness)
+            score = env.last_info.get("score")
+            rows.append([str(i + 1), str(seed), _num(fitness), _num(env.episode_return), str(steps), "" if score is None else _num(score)])
+            if render_mode is not None:
+                print(f"episode {i + 1} (seed {seed}): fitness {_num(fitness)} in {steps} steps", flush=True)
+    finally:
+        env.close()
+    header = ["episode", "seed", f"fitness ({fitness_key})" if fitness_key else "fitness", "return", "steps", "score"]
+    drop = set()
+    if not fitness_key:
+        drop.add(3)  # the return is the fitness
+    if not any(r[5] for r in rows):
+        drop.add(5)  # the env reports no score
+    keep = [c for c in range(len(header)) if c not in drop]
+    return fitnesses, [[r[c] for c in keep] for r in rows], [header[c] for c in keep]
+
+
+def _print_mean(fitnesses: list[float], seed: int) -> None:
+    import numpy as np
+
+    f = np.asarray(fitnesses, dtype=np.float64)
+    seeds = f"1 episode (seed {seed})" if f.size == 1 else f"{f.size} episodes (seeds {seed}..{seed + f.size - 1})"
+    print(f"mean fitness {_num(f.mean())} ± {_num(f.std())} over {seeds}")
+
+
+def cmd_eval(args) -> int:
+    fitnesses, rows, header = _play_episodes(args, render_mode=None)
+    print(_table(header, rows, right=set(range(len(header)))))
+    _print_mean(fitnesses, args.seed)
+    return 0
+
+
+def cmd_play(args) -> int:
+    import pygame
+
+    try:
+        fitnesses, _, _ = _play_episodes(args, render_mode="human")
+    except pygame.error as e:
+        raise CommandError(
+            f"cannot open a window: pygame says {e!s}; play needs a display (set DISPLAY), "
+            "or set SDL_VIDEODRIVER=dummy to run without showing anything"
+        ) from None
+    _print_mean(fitnesses, args.seed)
+    return 0
+
+
+# ------------------------------------------------------------------------------ main
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from ggp_agents.trainer import ALGORITHMS, BACKENDS
+
+    parser = argparse.ArgumentParser(
+        prog="ggp",
+        description="General game playing by neuroevolution: evolve a player for any Gymnasium env id with NEAT or CNE.",
+        epilog="Start with `ggp envs`, then `ggp train CartPole-v1`. `ggp COMMAND --help` explains each command.",
+    )
+    parser.add_argument("--version", action="version", version=f"ggp {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    p = sub.add_parser("envs", help="list the env ids you can train on, with their spaces",
+                       description="List registered env ids with their observation and action spaces, the network "
+                       "inputs and outputs they imply, and the reward threshold a run stops at by default.")
+    p.add_argument("--all", action="store_true", help="every registered id that can be made (default: ours and Gymnasium's classic control)")
+    p.set_defaults(func=cmd_envs)
+
+    p = sub.add_parser("train", help="evolve a player for an env id",
+                       description="Evolve a player for ENV_ID and save the run (config.json, log.jsonl, checkpoints, "
+                       "champion.json) in a run directory.",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       epilog="example:\n  ggp train ggp/FlappyBird-v0 --algo neat --generations 50 --env-arg gap_size=120")
+    p.add_argument("env_id", metavar="ENV_ID", help="a registered Gymnasium id (`ggp envs`), or MODULE:ID to import a third-party package first")
+    _add_setting(p, "algorithm", choices=ALGORITHMS)
+    _add_setting(p, "generations", "N", type=int)
+    p.add_argument("--pop-size", type=int, metavar="N", help="candidates per generation (default: the algorithm config's pop_size)")
+    _add_setting(p, "episodes", "K", type=int)
+    _add_setting(p, "seed", "S", type=int)
+    _add_setting(p, "workers", "N", type=int)
+    _add_setting(p, "backend", choices=BACKENDS)
+    _add_setting(p, "address", "ADDR")
+    _add_setting(p, "time_limit", "SECONDS", type=float)
+    _add_setting(p, "fitness_threshold", "F", type=float)
+    _add_setting(p, "fitness_key", "KEY")
+    _add_setting(p, "heldout_episodes", "N", type=int)
+    _add_setting(p, "checkpoint_every", "N", type=int)
+    _add_setting(p, "keep_checkpoints", "N", type=int)
+    p.add_argument("--out", metavar="DIR", help="the run directory (default: runs/<env>-<algo>-seed<S>-<time>)")
+    p.add_argument("--env-arg", action="append", metavar="KEY=VALUE",
+                   help="a keyword argument for gym.make, repeatable; VALUE is read as JSON when it parses "
+                   "(gap_size=120 is a number, name=foo a string)")
+    p.add_argument("--config", metavar="FILE", help="the algorithm's config, a .toml or .json file of NEATConfig or CNEConfig fields")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (the summary is still printed)")
+    p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser("resume", help="continue a run from its last checkpoint",
+                       description="Continue the run in RUN_DIR from its last checkpoint; the result is the one an "
+                       "uninterrupted run would have given. Raise --generations (or --time-limit) to train a finished run on.")
+    p.add_argument("run_dir", metavar="RUN_DIR", help="a run directory written by `ggp train`")
+    _add_setting(p, "generations", "N", type=int)
+    _add_setting(p, "time_limit", "SECONDS", type=float)
+    _add_setting(p, "fitness_threshold", "F", type=float)
+    p.add_argument("--quiet", action="store_true", help="no progress bar (the summary is still printed)")
+    p.set_defaults(func=cmd_resume)
+
+    for name, func, what in (
+        ("eval", cmd_eval, "evaluate a champion on seeds S, S+1, ... and print each episode's fitness and the mean"),
+        ("play", cmd_play, "watch a champion play in a window (render_mode='human')"),
+    ):
+        p = sub.add_parser(name, help=what.split(" and print")[0], description=what[0].upper() + what[1:] + ".")
+        p.add_argument("champion", metavar="CHAMPION", help="a champion.json, or a run directory holding one")
+        p.add_argument("--episodes", type=int, metavar="N", default=10 if name == "eval" else 3, help="episodes to play (default: %(default)s)")
+        p.add_argument("--seed", type=int, metavar="S", default=0, help="reset seed of the first episode (default: %(default)s)")
+        p.set_defaults(func=func)
+
+    return parser
+
+
+def _expected_errors() -> tuple[type[BaseException], ...]:
+    from gymnasium.error import DependencyNotInstalled
+
+    from ggp_agents.evaluation import EvaluationError
+
+    # ValueError covers UnsupportedSpace and config errors; OSError missing, existing or unwritable
+    # files and directories; ImportError a missing extra (ray...)
+    return (ValueError, OSError, ImportError, EvaluationError, DependencyNotInstalled, CommandError)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the ``ggp`` command line; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        print("ggp: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # `ggp eval ... | head`: stop quietly, as other tools do
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
+    except UsageError as e:
+        print(f"ggp: error: {e}", file=sys.stderr)
+        return 2
+    except _expected_errors() as e:
+        print(f"ggp: error: {e}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
