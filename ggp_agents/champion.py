@@ -106,6 +106,8 @@ def load_champion(path: str | os.PathLike) -> Champion:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise FileNotFoundError(f"champion file not found: {path}") from None
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path} is not a valid champion file (not UTF-8 text: {e})") from None
     try:
         data = json.loads(text)
     except (json.JSONDecodeError, UnicodeDecodeError) as e:

@@ -446,6 +446,22 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--seed", type=int, metavar="S", default=0, help="reset seed of the first episode (default: %(default)s)")
         p.set_defaults(func=func)
 
+    from ggp_agents.reports.record import add_record_arguments, run_record
+    from ggp_agents.reports.report import add_report_arguments, run_report
+
+    p = sub.add_parser("record", help="record a champion playing to MP4 or GIF, headless",
+                       description="Play CHAMPION in rgb_array mode with no display and write an MP4 or a GIF with the "
+                       "score and episode number on every frame (needs the report extra: pip install 'ggp[report]').")
+    add_record_arguments(p)
+    p.set_defaults(func=run_record)
+
+    p = sub.add_parser("report", help="write report.html and report.md for a run directory",
+                       description="Write a self-contained report.html and a report.md into RUN_DIR: summary table, "
+                       "fitness curve, species and network size over time, the champion's network and a GIF of it "
+                       "playing (needs the report extra: pip install 'ggp[report]').")
+    add_report_arguments(p)
+    p.set_defaults(func=run_report)
+
     return parser
 
 

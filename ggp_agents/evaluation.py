@@ -81,7 +81,7 @@ def make_env(env_id: str, env_kwargs: dict | None = None, render_mode: str | Non
         kwargs["render_mode"] = render_mode
     try:
         return gym.make(spec.id, disable_env_checker=True, **kwargs)
-    except TypeError as e:
+    except (TypeError, ValueError) as e:
         raise ValueError(f"cannot make {spec.id} with arguments {env_kwargs!r}: {e}") from None
 
 

@@ -130,7 +130,7 @@ class SpaceAdapter:
 
     # ----------------------------------------------------------------- actions
     def _decode_discrete(self, out: np.ndarray):
-        return int(np.argmax(out)) + self._start
+        return int(out.argmax()) + self._start
 
     def _decode_box(self, out: np.ndarray):
         lo, hi = self._out_lo, self._out_hi

@@ -178,6 +178,7 @@ class _Run:
         self.env_steps = 0
         self.elapsed = 0.0
         self.last_best = -math.inf
+        self._last_row = None
 
     # ------------------------------------------------------------------ files
     @property
@@ -207,6 +208,7 @@ class _Run:
             "ggp_version": __version__,
             "generation": self.strategy.generation,
             "trainer": {"evaluations": self.evaluations, "env_steps": self.env_steps, "elapsed": self.elapsed, "last_best": self.last_best},
+            "log_row": self._last_row,  # restores the log's last line if a crash cut it off
             "strategy": self.strategy.state_dict(),
         }
         self._snapshot = (self.strategy.generation, json.dumps(data) + "\n")
@@ -226,10 +228,22 @@ class _Run:
         t = data["trainer"]
         self.evaluations, self.env_steps, self.elapsed = int(t["evaluations"]), int(t["env_steps"]), float(t["elapsed"])
         self.last_best = float(t["last_best"])
+        self._last_row = data.get("log_row")
         # drop log lines past the checkpoint: they are recomputed, identically
         log = self.run_dir / "log.jsonl"
         if log.exists():
-            keep = [ln for ln in log.read_text(encoding="utf-8").splitlines() if ln.strip() and json.loads(ln)["generation"] <= self.strategy.generation]
+            keep, last = [], 0
+            for line in log.read_text(encoding="utf-8").splitlines():
+                try:
+                    row = json.loads(line)
+                except json.JSONDecodeError:
+                    break  # a line cut off by a crash can only be the last one
+                if row["generation"] <= self.strategy.generation:
+                    keep.append(line)
+                    last = row["generation"]
+            row = data.get("log_row")
+            if row is not None and row["generation"] == self.strategy.generation and last < row["generation"]:
+                keep.append(json.dumps(row))
             atomic_write_text(log, "".join(k + "\n" for k in keep))
 
     def append_log(self, row: dict) -> None:
@@ -260,14 +274,17 @@ class _Run:
                 networks = [strategy.network(c) for c in candidates]
                 seeds = generation_seeds(cfg.seed, strategy.generation, cfg.episodes)
                 result = backend.evaluate(networks, seeds)
+                species = getattr(strategy, "species", None)  # the species these candidates were in
+                species_sizes = None if species is None else {str(sp.key): len(sp.members) for sp in species}
                 strategy.tell(result.fitnesses)
                 seconds = time.perf_counter() - start
                 self.elapsed += seconds
                 self.evaluations += len(candidates)
                 self.env_steps += result.steps
-                row = self.log_row(networks, result, seconds)
+                row = self.log_row(networks, result, seconds, species_sizes)
                 self.last_best = row["best"]
                 self.append_log(row)
+                self._last_row = row
                 self.snapshot()
                 if bar is not None:
                     bar.update(row, self)
@@ -286,10 +303,9 @@ class _Run:
         self.checkpoint()
         return self.finish(stopped_by)
 
-    def log_row(self, networks, result, seconds: float) -> dict:
+    def log_row(self, networks, result, seconds: float, species_sizes: dict | None) -> dict:
         f = np.asarray(result.fitnesses, dtype=np.float64)
         finite = f[np.isfinite(f)]
-        species = getattr(self.strategy, "species", None)
         nodes = [n.n_nodes - n.n_outputs for n in networks]
         conns = [n.n_connections for n in networks]
         return {
@@ -299,7 +315,8 @@ class _Run:
             "std": float(np.std(finite)) if finite.size else float("nan"),
             "min": float(np.min(finite)) if finite.size else float("nan"),
             "best_so_far": self.strategy.best_fitness,
-            "species": len(species) if species is not None else None,
+            "species": len(species_sizes) if species_sizes is not None else None,
+            "species_sizes": species_sizes,
             "hidden_nodes_mean": float(np.mean(nodes)),
             "connections_mean": float(np.mean(conns)),
             "evaluations": self.evaluations,

@@ -4,7 +4,7 @@
 
 Every ggp game module has a ``heuristic(obs) -> action`` baseline that reads only the
 observation; this plays it, writes ``<Game>.mp4`` and ``<Game>.gif`` and a ``report.md`` table of
-what each scored. Needs the ``video`` extra (``pip install -e ".[video]"``).
+what each scored. Needs the ``video`` extra (``pip install -e ".[report]"``).
 """
 
 from __future__ import annotations
@@ -74,7 +74,7 @@ def main(argv=None) -> int:
     try:
         import imageio.v3  # noqa: F401
     except ImportError:
-        parser.error('recording needs the video extra: pip install -e ".[video]"')
+        parser.error('recording needs the video extra: pip install -e ".[report]"')
 
     names = {env_id.split("/")[1].rsplit("-", 1)[0]: env_id for env_id in ggp_envs.ENVS}
     wanted = list(names) if args.games == "all" else [g.strip() for g in args.games.split(",")]

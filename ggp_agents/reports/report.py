@@ -1,0 +1,436 @@
+"""A training run's report: ``write_report(run_dir)`` writes ``report.html`` and ``report.md``.
+
+Both go inside the run directory and hold the same things:
+
+- a summary table: env id and arguments, algorithm, population, generations, evaluations, env
+  steps, wall time, why the run stopped, best training fitness, and the champion's held-out mean
+  and spread (standard deviation) over N fresh seeds (from ``champion.json``, or measured again
+  on the run's held-out seeds when ``heldout_episodes`` is given);
+- the fitness per generation: best, mean, a mean ± std band, and the best so far (log.jsonl);
+- for NEAT, the species over time (a stacked plot of species sizes when the log has
+  ``species_sizes``, the species count otherwise) and the network size over time (mean hidden
+  nodes and connections of the population);
+- a drawing of the champion's network (:mod:`ggp_agents.reports.drawing`);
+- a GIF of the champion playing one episode from reset seed 0 (:func:`~ggp_agents.reports.record.record`,
+  at most ``video_max_steps`` steps), when its env has an ``rgb_array`` render mode.
+
+``report.md`` refers to image files in ``report_files/`` beside it; ``report.html`` is one
+self-contained file, its images embedded as base64 ``data:`` URIs. A run that was interrupted
+before it finished (no ``summary.json`` / ``champion.json``) still gets a report from its log,
+without the champion's sections.
+"""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import html
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ggp_agents.champion import Champion, load_champion
+from ggp_agents.config import atomic_write_text
+from ggp_agents.evaluation import evaluate_candidate
+from ggp_agents.reports._optional import require
+from ggp_agents.reports.drawing import draw_network, network_graph
+from ggp_agents.reports.record import record, render_modes
+
+__all__ = ["Run", "load_run", "write_report", "main_report", "add_report_arguments", "run_report"]
+
+RUN_FORMAT = "ggp-run"
+RUN_FORMAT_VERSION = 1
+FILES = "report_files"
+#: Steps after which the report's GIF stops (GIFs of long episodes get large).
+VIDEO_MAX_STEPS = 1000
+_LOG_KEYS = ("generation", "best", "mean", "std")
+
+
+# ------------------------------------------------------------------------------ reading a run
+@dataclass
+class Run:
+    """What a run directory holds: its config, its log rows, and (once finished) summary and champion."""
+
+    path: Path
+    config: dict
+    log: list[dict]
+    summary: dict | None
+    champion: Champion | None
+
+    @property
+    def algorithm(self) -> str:
+        return self.config["train"]["algorithm"]
+
+
+def _read_json_file(path: Path, what: str) -> dict:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{what} not found: {path}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ValueError(f"{path} is not a valid {what} (corrupt or truncated JSON: {e})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path} is not a valid {what}: expected a JSON object, found {type(data).__name__}")
+    return data
+
+
+def _read_log(path: Path) -> list[dict]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise FileNotFoundError(f"training log not found: {path} (has the run trained a generation yet?)") from None
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path} is not a valid training log: {e}") from None
+    rows = []
+    for number, line in enumerate(text.splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{path}, line {number}, is not valid JSON ({e}): the training log is corrupt") from None
+        missing = [k for k in _LOG_KEYS if not isinstance(row, dict) or k not in row]
+        if missing:
+            raise ValueError(f"{path}, line {number}, lacks field(s) {', '.join(missing)}: not a ggp training log")
+        rows.append(row)
+    if not rows:
+        raise ValueError(f"{path} holds no generation yet: train the run first")
+    return rows
+
+
+def load_run(run_dir: str | os.PathLike) -> Run:
+    """Read a run directory; a missing or corrupt one is an error that names the file."""
+    path = Path(run_dir)
+    if not path.exists():
+        raise FileNotFoundError(f"run directory not found: {path}")
+    if not path.is_dir():
+        raise ValueError(f"{path} is not a run directory (it is a file); give the folder that holds config.json")
+    config = _read_json_file(path / "config.json", "ggp run config")
+    if config.get("format") != RUN_FORMAT:
+        raise ValueError(f"{path / 'config.json'} is not a ggp run config: expected format {RUN_FORMAT!r}, found {config.get('format')!r}")
+    if config.get("format_version") != RUN_FORMAT_VERSION:
+        raise ValueError(f"{path / 'config.json'} has format_version {config.get('format_version')!r}; this ggp reads version {RUN_FORMAT_VERSION}")
+    for key in ("env_id", "env_kwargs", "train", "algorithm_config"):
+        if key not in config:
+            raise ValueError(f"{path / 'config.json'} lacks the field {key!r}: corrupt run config")
+    log = _read_log(path / "log.jsonl")
+    summary = _read_json_file(path / "summary.json", "run summary") if (path / "summary.json").exists() else None
+    champion = load_champion(path / "champion.json") if (path / "champion.json").exists() else None
+    return Run(path, config, log, summary, champion)
+
+
+# ------------------------------------------------------------------------------ numbers
+def _num(x, digits: int = 6) -> str:
+    if x is None:
+        return "n/a"
+    if isinstance(x, (int, np.integer)) and not isinstance(x, bool):
+        return f"{int(x):,}"
+    x = float(x)
+    return "n/a" if math.isnan(x) else format(x, f".{digits}g")
+
+
+def _duration(seconds) -> str:
+    if seconds is None:
+        return "n/a"
+    s = float(seconds)
+    if s < 60:
+        return f"{s:.1f} s"
+    m, s = divmod(round(s), 60)
+    h, m = divmod(m, 60)
+    return f"{h} h {m} min {s} s" if h else f"{m} min {s} s"
+
+
+def heldout(run: Run, episodes: int | None) -> dict | None:
+    """``{"episodes", "mean", "std", "measured"}`` of the champion on fresh seeds, or None.
+
+    With ``episodes``, the champion plays the run's first ``episodes`` held-out seeds
+    (:func:`ggp_agents.trainer.heldout_seeds`) now; otherwise champion.json's numbers are used.
+    """
+    if run.champion is None:
+        return None
+    saved = run.champion.data.get("heldout") or {}
+    if episodes is None:
+        n = int(saved.get("episodes") or 0)
+        return {"episodes": n, "mean": saved.get("mean"), "std": saved.get("std"), "measured": False} if n else None
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"invalid heldout_episodes={episodes!r}: expected an integer >= 1 (or None for champion.json's numbers)")
+    from ggp_agents.trainer import heldout_seeds
+
+    env, adapter = run.champion.make_env()
+    try:
+        key = saved.get("fitness_key", run.config["train"].get("fitness_key"))
+        f = [evaluate_candidate(env, adapter, run.champion.network, [s], key)[0] for s in heldout_seeds(int(run.config["train"]["seed"]), episodes)]
+    finally:
+        env.close()
+    return {"episodes": episodes, "mean": float(np.mean(f)), "std": float(np.std(f)), "measured": True}
+
+
+def summary_rows(run: Run, held: dict | None) -> list[tuple[str, str]]:
+    """The summary table as (label, value) pairs."""
+    train, last = run.config["train"], run.log[-1]
+    s = run.summary or {}
+    generations = s.get("generations", last["generation"])
+    evaluations = s.get("evaluations", last.get("evaluations"))
+    env_steps = s.get("env_steps", last.get("env_steps"))
+    elapsed = s.get("elapsed", last.get("elapsed"))
+    if "fitness" in s:
+        best = s["fitness"]
+    else:
+        best = max((r.get("best_so_far", r["best"]) for r in run.log if r.get("best_so_far", r["best"]) is not None), default=None)
+    rows = [
+        ("Environment", run.config["env_id"]),
+        ("Env arguments", json.dumps(run.config["env_kwargs"], sort_keys=True) if run.config["env_kwargs"] else "(defaults)"),
+        ("Algorithm", run.algorithm.upper()),
+        ("Population", _num(run.config["algorithm_config"].get("pop_size"))),
+        ("Episodes per candidate", _num(train.get("episodes"))),
+        ("Fitness", f"info[{train['fitness_key']!r}] at episode end" if train.get("fitness_key") else "episode return"),
+        ("Seed", _num(train.get("seed"))),
+        ("Generations", _num(generations)),
+        ("Evaluations", _num(evaluations)),
+        ("Env steps", _num(env_steps)),
+        ("Wall time", _duration(elapsed)),
+        ("Stopped by", s.get("stopped_by", "not finished (no summary.json)")),
+        ("Best training fitness", _num(best)),
+    ]
+    if held is None:
+        rows.append(("Held-out fitness", "not measured"))
+    else:
+        how = "measured for this report" if held["measured"] else "from champion.json"
+        rows.append(("Held-out fitness", f"{_num(held['mean'])} ± {_num(held['std'])} (mean ± std over {held['episodes']} fresh seeds, {how})"))
+    if run.champion is not None:
+        net = run.champion.network
+        rows.append(("Champion network", f"{net.n_inputs} inputs, {net.n_nodes - net.n_outputs} hidden nodes, {net.n_outputs} outputs, {net.n_connections} connections"))
+    return rows
+
+
+# ------------------------------------------------------------------------------ plots
+def _figure(width: float = 7.0, height: float = 3.6):
+    Figure = require("matplotlib.figure", "plotting reports").Figure
+    return Figure(figsize=(width, height), layout="constrained")
+
+
+def _generation_axis(ax) -> None:
+    ax.xaxis.set_major_locator(require("matplotlib.ticker", "plotting reports").MaxNLocator(integer=True))
+    ax.set_xlabel("generation")
+    ax.grid(alpha=0.3)
+
+
+def _save(fig, path: Path) -> Path:
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    try:
+        fig.savefig(tmp, format=path.suffix[1:], dpi=120)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def _column(rows: list[dict], key: str) -> np.ndarray:
+    return np.array([np.nan if r.get(key) is None else float(r[key]) for r in rows], dtype=np.float64)
+
+
+def plot_fitness(rows: list[dict], path: Path) -> Path:
+    g = _column(rows, "generation")
+    best, mean, std = _column(rows, "best"), _column(rows, "mean"), _column(rows, "std")
+    fig = _figure()
+    ax = fig.add_subplot()
+    ax.fill_between(g, mean - std, mean + std, color="#9ecae1", alpha=0.5, label="mean ± std", linewidth=0)
+    ax.plot(g, mean, color="#3182bd", label="mean")
+    ax.plot(g, best, color="#e6550d", label="best")
+    if any("best_so_far" in r for r in rows):
+        ax.plot(g, _column(rows, "best_so_far"), color="#636363", linestyle="--", linewidth=1, label="best so far")
+    _generation_axis(ax)
+    ax.set_ylabel("fitness")
+    ax.set_title("Fitness per generation")
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def species_sizes(rows: list[dict]) -> tuple[list[str], np.ndarray] | None:
+    """Species ids and a (generations, species) array of their sizes, when the log has ``species_sizes``."""
+    if not rows or not all(isinstance(r.get("species_sizes"), dict) for r in rows):
+        return None
+    ids = sorted({k for r in rows for k in r["species_sizes"]}, key=lambda k: (int(k) if str(k).lstrip("-").isdigit() else math.inf, str(k)))
+    sizes = np.array([[float(r["species_sizes"].get(k, 0)) for k in ids] for r in rows])
+    return [str(k) for k in ids], sizes
+
+
+def plot_species(rows: list[dict], path: Path) -> Path:
+    g = _column(rows, "generation")
+    fig = _figure()
+    ax = fig.add_subplot()
+    stacked = species_sizes(rows)
+    if stacked is not None:
+        ids, sizes = stacked
+        ax.stackplot(g, sizes.T, labels=[f"species {k}" for k in ids], linewidth=0.3, edgecolor="white")
+        ax.set_ylabel("genomes")
+        ax.set_title("Species sizes per generation")
+        if len(ids) <= 12:
+            ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    else:
+        ax.step(g, _column(rows, "species"), where="mid", color="#756bb1")
+        ax.set_ylabel("species")
+        ax.set_title("Number of species per generation")
+    ax.yaxis.set_major_locator(require("matplotlib.ticker", "plotting reports").MaxNLocator(integer=True))
+    _generation_axis(ax)
+    return _save(fig, path)
+
+
+def plot_network_size(rows: list[dict], path: Path) -> Path:
+    g = _column(rows, "generation")
+    fig = _figure(7.0, 4.2)
+    top, bottom = fig.subplots(2, 1, sharex=True)
+    top.plot(g, _column(rows, "hidden_nodes_mean"), color="#31a354")
+    top.set_ylabel("hidden nodes")
+    top.set_title("Network size per generation (population mean)")
+    bottom.plot(g, _column(rows, "connections_mean"), color="#8c6d31")
+    bottom.set_ylabel("connections")
+    _generation_axis(top)
+    _generation_axis(bottom)
+    top.set_xlabel("")
+    return _save(fig, path)
+
+
+# ------------------------------------------------------------------------------ documents
+@dataclass
+class _Section:
+    title: str
+    image: Path | None = None
+    text: str = ""
+
+
+def _md_cell(value) -> str:
+    return str(value).replace("|", "\\|")
+
+
+def _markdown(title: str, rows, sections: list[_Section], base: Path) -> str:
+    out = [f"# {title}", "", "| | |", "|---|---|"]
+    out += [f"| {label} | {_md_cell(value)} |" for label, value in rows]
+    for s in sections:
+        out += ["", f"## {s.title}", ""]
+        if s.text:
+            out += [s.text]
+        if s.image is not None and s.text:
+            out += [""]
+        if s.image is not None:
+            out += [f"![{s.title}]({s.image.relative_to(base).as_posix()})"]
+    return "\n".join(out).rstrip() + "\n"
+
+
+_MIME = {".png": "image/png", ".gif": "image/gif", ".svg": "image/svg+xml"}
+_CSS = """
+body { font-family: system-ui, -apple-system, 'Segoe UI', Helvetica, Arial, sans-serif; max-width: 60rem;
+       margin: 2rem auto; padding: 0 1rem; color: #222; line-height: 1.45; }
+table { border-collapse: collapse; margin: 1rem 0; }
+td { border-bottom: 1px solid #ddd; padding: 0.3rem 0.8rem; vertical-align: top; }
+td:first-child { font-weight: 600; white-space: nowrap; }
+img { max-width: 100%; height: auto; display: block; margin: 0.5rem 0 1.5rem; }
+footer { color: #777; font-size: 0.85rem; margin-top: 2rem; }
+"""
+
+
+def _data_uri(path: Path) -> str:
+    return f"data:{_MIME[path.suffix.lower()]};base64," + base64.b64encode(path.read_bytes()).decode("ascii")
+
+
+def _html(title: str, rows, sections: list[_Section], version: str) -> str:
+    e = html.escape
+    out = [
+        "<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
+        '<meta name="viewport" content="width=device-width, initial-scale=1">',
+        f"<title>{e(title)}</title>", f"<style>{_CSS}</style>", "</head>", "<body>", f"<h1>{e(title)}</h1>", "<table>",
+    ]
+    out += [f"<tr><td>{e(label)}</td><td>{e(str(value))}</td></tr>" for label, value in rows]
+    out.append("</table>")
+    for s in sections:
+        out.append(f"<h2>{e(s.title)}</h2>")
+        if s.text:
+            out.append(f"<p>{e(s.text)}</p>")
+        if s.image is not None:
+            out.append(f'<img src="{_data_uri(s.image)}" alt="{e(s.title)}">')
+    out += [f"<footer>Written by ggp {e(version)} (ggp report).</footer>", "</body>", "</html>"]
+    return "\n".join(out) + "\n"
+
+
+def write_report(
+    run_dir: str | os.PathLike,
+    heldout_episodes: int | None = None,
+    video: bool = True,
+    *,
+    video_max_steps: int = VIDEO_MAX_STEPS,
+    engine: str = "auto",
+) -> tuple[Path, Path]:
+    """Write ``report.html`` and ``report.md`` (and ``report_files/``) inside ``run_dir``.
+
+    ``heldout_episodes``: measure the champion again on that many held-out seeds (default: use
+    champion.json's numbers); ``video``: record a GIF of the champion; ``engine``: how to draw
+    the network (see :func:`~ggp_agents.reports.drawing.draw_network`). Returns the two paths.
+    """
+    from ggp_agents import __version__
+
+    run = load_run(run_dir)
+    held = heldout(run, heldout_episodes)
+    files = run.path / FILES
+    files.mkdir(exist_ok=True)
+    rows = summary_rows(run, held)
+    sections = [_Section("Fitness", plot_fitness(run.log, files / "fitness.png"),
+                         "Best and mean fitness of each generation; the band is the mean ± one standard deviation.")]
+    if any(r.get("species") is not None for r in run.log):
+        stacked = species_sizes(run.log) is not None
+        sections.append(_Section("Species", plot_species(run.log, files / "species.png"),
+                                 "Genomes per species, stacked." if stacked else "Number of species (the log has no per-species sizes)."))
+    if run.algorithm == "neat":
+        sections.append(_Section("Network size", plot_network_size(run.log, files / "network_size.png"),
+                                 "Population mean of hidden nodes and connections of the compiled networks (nodes and genes that cannot reach an output are not counted)."))
+    champion = run.champion
+    if champion is None:
+        sections.append(_Section("Champion", None, "The run has not finished: there is no champion.json yet."))
+    else:
+        graph = network_graph(champion)
+        how = "from its genome (disabled genes left out)" if champion.data.get("algorithm") == "neat" else "from its weight matrices (non-zero weights)"
+        sections.append(_Section("Champion network", draw_network(graph, files / "network.png", engine=engine),
+                                 f"{len(graph.nodes)} nodes and {len(graph.edges)} edges, {how}; blue edges are positive "
+                                 "weights, red negative, wider is larger; the bias node's edges are the node biases."))
+        if video:
+            if "rgb_array" in render_modes(champion):
+                gif = record(champion, files / "champion.gif", episodes=1, seed=0, max_steps=video_max_steps)
+                sections.append(_Section("Champion playing", gif, f"One episode from reset seed 0 (at most {video_max_steps} steps)."))
+            else:
+                sections.append(_Section("Champion playing", None, f"No video: {champion.env_id} has no rgb_array render mode."))
+    title = f"{run.config['env_id']} · {run.algorithm.upper()} · {run.path.name}"
+    md_path, html_path = run.path / "report.md", run.path / "report.html"
+    atomic_write_text(md_path, _markdown(title, rows, sections, run.path))
+    atomic_write_text(html_path, _html(title, rows, sections, __version__))
+    return html_path, md_path
+
+
+# ------------------------------------------------------------------------------ command line
+def add_report_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """The arguments of ``ggp report`` (for a subcommand parser)."""
+    parser.add_argument("run_dir", metavar="RUN_DIR", help="a run directory written by ggp train")
+    parser.add_argument(
+        "--heldout-episodes", type=int, default=None, metavar="N",
+        help="measure the champion again on N held-out seeds (default: the numbers in champion.json)",
+    )
+    parser.add_argument("--no-video", dest="video", action="store_false", help="leave out the GIF of the champion playing")
+    return parser
+
+
+def run_report(args: argparse.Namespace) -> tuple[Path, Path]:
+    """Do what parsed ``ggp report`` arguments ask; prints and returns the paths written."""
+    html_path, md_path = write_report(args.run_dir, heldout_episodes=args.heldout_episodes, video=args.video)
+    print(html_path)
+    print(md_path)
+    return html_path, md_path
+
+
+def main_report(argv: list[str] | None = None) -> int:
+    """``ggp report RUN_DIR [--heldout-episodes N] [--no-video]``."""
+    parser = argparse.ArgumentParser(prog="ggp report", description="Write report.html and report.md for a training run.")
+    run_report(add_report_arguments(parser).parse_args(argv))
+    return 0
