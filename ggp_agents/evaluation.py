@@ -155,7 +155,10 @@ class SerialBackend:
             except FitnessKeyError:
                 raise
             except Exception as first:  # one retry on a fresh env, then report
-                self.env.close()
+                try:
+                    self.env.close()
+                except Exception:  # a broken env may not close; the error to report is the first one
+                    pass
                 self.env, self.adapter = self.task.make()
                 try:
                     fitnesses[i], n = evaluate_candidate(self.env, self.adapter, net, seeds, self.task.fitness_key)

@@ -1,0 +1,464 @@
+"""Where a generation is evaluated: in this process, on a pool of processes, or on a Ray cluster.
+
+Every backend keeps :class:`~ggp_agents.evaluation.SerialBackend`'s contract:
+
+- ``name``: ``"serial"``, ``"process"`` or ``"ray"``;
+- ``evaluate(networks, seeds) -> EvalResult``: a fitness per network, in the order given, each
+  the :func:`~ggp_agents.evaluation.evaluate_candidate` of that network on the ``seeds``, so
+  the fitnesses are bit-identical whichever backend and however many workers;
+- a candidate whose evaluation raises is tried once more on a freshly made env, then reported
+  as :class:`~ggp_agents.evaluation.EvaluationError` naming the env id and the candidate;
+- ``close()``: release the workers; calling it again does nothing.
+
+A worker (a process or a Ray actor) builds its env once and is sent only compact network arrays
+(:class:`~ggp_agents.network.Network` pickles as a few numpy arrays), never genomes or configs.
+A generation is cut in contiguous chunks, about four per worker, handed to whichever worker is
+free. A worker that dies (a segfault, ``os._exit``) does not hang or lose the run: it is replaced
+and each candidate of its chunk is retried once, alone, on the new worker; a candidate whose
+worker dies again is reported with the env id and the candidate index.
+
+>>> from ggp_agents.backends import make_backend                         # doctest: +SKIP
+>>> from ggp_agents.evaluation import EnvTask                              # doctest: +SKIP
+>>> backend = make_backend("process", EnvTask("CartPole-v1"), workers=2)   # doctest: +SKIP
+>>> result = backend.evaluate(networks, seeds=[1, 2, 3])                   # doctest: +SKIP
+>>> backend.close()                                                        # doctest: +SKIP
+
+**Process start method.** :class:`ProcessBackend` starts its workers with ``"forkserver"`` by
+default: a clean server process, started from a fresh interpreter, imports numpy, Gymnasium and
+our games once, and every worker is forked from it. Workers so start in a fraction of a second
+(about as fast as ``"fork"``) but inherit none of this process's threads (Ray's, tqdm's monitor,
+BLAS pools), locks or pygame display, which ``"fork"`` would copy, and which is why Python 3.12+
+warns about forking a threaded process and 3.14 made ``"forkserver"`` the Linux default. As with
+``"spawn"``, the env must be known by id in a fresh process: one of ours, a Gymnasium built-in,
+a ``"module:Id"`` id, or an id registered when an importable module (such as the user's main
+script) is imported. Workers get this process's ``sys.path``. Pass ``start_method="fork"`` or
+``"spawn"`` to choose otherwise.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import multiprocessing
+import os
+import signal
+import time
+import warnings
+import weakref
+from collections import deque
+from multiprocessing.connection import wait
+
+import numpy as np
+
+from ggp_agents.evaluation import EnvTask, EvalResult, EvaluationError, SerialBackend, evaluate_candidate
+from ggp_agents.network import Network
+
+__all__ = ["BACKENDS", "ProcessBackend", "RayBackend", "make_backend"]
+
+#: Backend names accepted by :func:`make_backend` (and ``ggp train --backend``).
+BACKENDS = ("serial", "process", "ray")
+
+#: Chunks per worker a generation is cut into: enough to balance uneven episodes, few enough
+#: to keep the messages per generation low.
+CHUNKS_PER_WORKER = 4
+
+RAY_MISSING = 'the ray backend needs Ray, an optional extra: pip install "ggp[ray]"'
+
+#: Why an env that works here may fail in a worker, and what to do.
+_FRESH_PROCESS = (
+    "; a worker is a fresh process, so the env id must be known there: one of ggp's or Gymnasium's, "
+    "a 'module:Id' id, or an id registered when an importable module is imported"
+)
+
+
+def _check_workers(workers) -> int | None:
+    if workers is None:
+        return None
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ValueError(f"invalid workers={workers!r}: expected an integer >= 1, or None for every CPU")
+    return int(workers)
+
+
+def make_backend(name: str, task: EnvTask, workers: int | None = None, address: str | None = None):
+    """The backend called ``name`` (one of :data:`BACKENDS`) for ``task``.
+
+    ``workers`` is the number of worker processes or Ray actors (None: every CPU); ``address``
+    is the Ray cluster to connect to (``"auto"``, ``"HOST:PORT"``; None: a local instance).
+    """
+    if name not in BACKENDS:
+        raise ValueError(f"unknown backend {name!r}: expected one of {', '.join(BACKENDS)}")
+    workers = _check_workers(workers)
+    if address is not None and name != "ray":
+        raise ValueError(f"address={address!r} is for the ray backend only, not {name!r}")
+    if name == "serial":
+        return SerialBackend(task)
+    if name == "process":
+        return ProcessBackend(task, workers)
+    return RayBackend(task, workers, address)
+
+
+def _chunks(n: int, workers: int) -> deque:
+    """Contiguous ``(start, stop, retry)`` jobs covering candidates ``0 .. n - 1``."""
+    size = max(1, math.ceil(n / (CHUNKS_PER_WORKER * workers)))
+    return deque((start, min(start + size, n), False) for start in range(0, n, size))
+
+
+def _candidates(start: int, stop: int) -> str:
+    return f"candidate {start}" if stop - start == 1 else f"candidates {start}-{stop - 1}"
+
+
+class _Evaluator:
+    """A worker's side: its env, built once, and SerialBackend's candidate loop over a chunk.
+
+    :meth:`evaluate` returns a tagged reply rather than raising, so a failure crosses the process
+    boundary as plain data: ``("ok", fitnesses, steps)``, ``("key_error", message)`` (a missing
+    ``fitness_key``: a setting to fix, not retried, as in SerialBackend) or ``("failed", message)``.
+    """
+
+    def __init__(self, task: EnvTask):
+        self.task = task
+        self.env = self.adapter = None
+        self.error: str | None = None  # why the env could not be made, if it could not
+        try:
+            self.env, self.adapter = task.make()
+        except Exception as e:  # reported by the first chunk, which tries again
+            self.error = repr(e)
+
+    def _remake(self) -> None:
+        if self.env is not None:
+            try:
+                self.env.close()
+            except Exception:
+                pass
+            self.env = self.adapter = None
+        self.env, self.adapter = self.task.make()
+
+    def evaluate(self, start: int, networks: list[Network], seeds: list[int]) -> tuple:
+        task = self.task
+        if self.env is None:
+            try:
+                self._remake()
+            except Exception as e:
+                which = _candidates(start, start + len(networks))
+                return "failed", f"cannot make {task.env_id} in a worker for {which}: {e!r}{_FRESH_PROCESS}"
+        fitnesses, steps = [], 0
+        for i, net in enumerate(networks):
+            try:
+                f, n = evaluate_candidate(self.env, self.adapter, net, seeds, task.fitness_key)
+            except KeyError as e:
+                return "key_error", e.args[0] if e.args else repr(e)
+            except Exception as first:  # one retry on a fresh env, then report
+                try:
+                    self._remake()
+                    f, n = evaluate_candidate(self.env, self.adapter, net, seeds, task.fitness_key)
+                except Exception as e:
+                    return "failed", f"evaluating candidate {start + i} on {task.env_id} failed twice: {e!r} (first: {first!r})"
+            fitnesses.append(f)
+            steps += n
+        return "ok", fitnesses, steps
+
+    def close(self) -> None:
+        if self.env is not None:
+            self.env.close()
+
+
+def _raise_reply(reply: tuple) -> None:
+    if reply[0] == "key_error":
+        raise KeyError(reply[1])
+    raise EvaluationError(reply[1])
+
+
+# --------------------------------------------------------------------------- process pool
+def _worker_main(conn, task: EnvTask) -> None:
+    """A pool worker: build the env, say ``("ready", error)``, then evaluate chunks until ``None`` or EOF."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's: it checkpoints
+    evaluator = _Evaluator(task)
+    try:
+        conn.send(("ready", evaluator.error))
+        while True:
+            try:
+                job = conn.recv()
+            except (EOFError, OSError):
+                break
+            if job is None:
+                break
+            start, networks, seeds = job
+            conn.send(("done", start, evaluator.evaluate(start, networks, seeds)))
+    finally:
+        evaluator.close()
+
+
+class _Worker:
+    """One pool process and the pipe to it; ``job`` is the chunk it is evaluating, if any."""
+
+    def __init__(self, ctx, task: EnvTask):
+        self.conn, child = ctx.Pipe()
+        self.process = ctx.Process(target=_worker_main, args=(child, task), name="ggp-eval-worker", daemon=True)
+        self.process.start()
+        child.close()
+        self.job: tuple | None = None
+        self.ready = False  # it has built its env (or failed to) and said so
+
+    def kill(self) -> int | None:
+        """Stop the process now; its exit code (negative: the signal that ended it)."""
+        if self.process.is_alive():
+            self.process.kill()
+        self.process.join()
+        self.conn.close()
+        return self.process.exitcode
+
+
+def _shutdown_workers(workers: list, grace: float = 2.0) -> None:
+    """Ask idle workers to stop (their envs close), kill the others and the slow ones."""
+    for w in workers:
+        if w is not None and w.job is None:
+            try:
+                w.conn.send(None)
+            except OSError:
+                pass
+    deadline = time.monotonic() + grace
+    for w in workers:
+        if w is not None:
+            if w.job is None:
+                w.process.join(max(0.0, deadline - time.monotonic()))
+            w.kill()
+    workers[:] = [None] * len(workers)
+
+
+class ProcessBackend:
+    """Evaluate a generation on a pool of ``workers`` processes on this machine (None: every CPU).
+
+    See the module docstring for the contract, the chunking, crash handling and the start method.
+    """
+
+    name = "process"
+
+    def __init__(self, task: EnvTask, workers: int | None = None, start_method: str = "forkserver"):
+        methods = multiprocessing.get_all_start_methods()
+        if start_method not in methods:
+            raise ValueError(f"invalid start_method={start_method!r}: expected one of {', '.join(methods)} on this platform")
+        self.task = task
+        self.workers = _check_workers(workers) or os.cpu_count() or 1
+        self.start_method = start_method
+        self._ctx = multiprocessing.get_context(start_method)
+        if start_method == "forkserver":  # imported once in the server, not in every worker
+            self._ctx.set_forkserver_preload(["ggp_agents.evaluation", "ggp_envs"])
+        self._workers: list[_Worker | None] = [None] * self.workers
+        self._finalizer = weakref.finalize(self, _shutdown_workers, self._workers)
+        self._start_missing()
+
+    def _start_missing(self) -> None:
+        for i, w in enumerate(self._workers):
+            if w is None:
+                self._workers[i] = _Worker(self._ctx, self.task)
+
+    def evaluate(self, networks: list[Network], seeds: list[int]) -> EvalResult:
+        if not self._finalizer.alive:
+            raise RuntimeError("this ProcessBackend is closed")
+        networks, seeds = list(networks), [int(s) for s in seeds]
+        fitnesses, steps = np.empty(len(networks)), 0
+        pending = _chunks(len(networks), self.workers)
+        self._start_missing()
+        workers = self._workers
+        try:
+            while pending or any(w.job is not None for w in workers):
+                for i, w in enumerate(workers):
+                    if w.job is None and pending:
+                        workers[i] = w = self._send(i, pending.popleft(), networks, seeds, pending)
+                busy = [w for w in workers if w.job is not None]
+                if not busy:
+                    continue
+                ready = set(wait([w.conn for w in busy] + [w.process.sentinel for w in busy]))
+                for w in busy:
+                    if w.conn not in ready and w.process.sentinel not in ready:
+                        continue
+                    try:
+                        if not w.conn.poll():
+                            raise EOFError
+                        message = w.conn.recv()
+                    except (EOFError, OSError):
+                        self._lost(workers.index(w), pending)
+                        continue
+                    if message[0] == "ready":
+                        w.ready = True
+                        if message[1] is not None:
+                            raise EvaluationError(f"a worker process cannot make {self.task.env_id}: {message[1]}{_FRESH_PROCESS}")
+                        continue
+                    _, start, reply = message
+                    job_start, stop, _ = w.job
+                    assert start == job_start, "a worker answered for another chunk"
+                    w.job = None
+                    if reply[0] != "ok":
+                        _raise_reply(reply)
+                    fitnesses[start:stop] = reply[1]
+                    steps += reply[2]
+        finally:
+            # after an error or Ctrl-C, the workers still busy are stopped (and restarted by the
+            # next evaluate), so no stale answer can reach a later generation
+            for i, w in enumerate(workers):
+                if w is not None and w.job is not None:
+                    w.kill()
+                    workers[i] = None
+        return EvalResult(fitnesses, steps)
+
+    def _send(self, i: int, job: tuple, networks, seeds, pending: deque) -> _Worker:
+        w = self._workers[i]
+        start, stop, _ = job
+        w.job = job
+        try:
+            w.conn.send((start, networks[start:stop], seeds))
+        except OSError:  # it died before taking the job
+            self._lost(i, pending)
+        return self._workers[i]
+
+    def _lost(self, i: int, pending: deque) -> None:
+        """Worker ``i`` died during its job: replace it; retry the job's candidates one by one, once."""
+        w = self._workers[i]
+        start, stop, retry = w.job
+        w.job = None
+        code = w.kill()
+        if not w.ready:  # it died before it could evaluate anything: a replacement would too
+            self._workers[i] = None  # started again by the next evaluate
+            raise EvaluationError(
+                f"a worker process for {self.task.env_id} exited while starting (exit code {code}), before evaluating "
+                f"anything: making the env crashed it, or (the {self.start_method!r} start method imports the main "
+                "module again in each worker) a script lacks an `if __name__ == \"__main__\":` guard. "
+                "Its traceback, if any, is printed above."
+            )
+        self._workers[i] = _Worker(self._ctx, self.task)
+        if retry:
+            raise EvaluationError(
+                f"evaluating candidate {start} on {self.task.env_id} failed twice: its worker process died (exit code {code})"
+            )
+        pending.extendleft((c, c + 1, True) for c in reversed(range(start, stop)))
+
+    def close(self) -> None:
+        """Stop the worker processes (idempotent)."""
+        self._finalizer()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+# --------------------------------------------------------------------------- Ray
+def _import_ray():
+    try:
+        import ray
+        import ray.exceptions
+    except ImportError as e:
+        raise ImportError(RAY_MISSING) from e
+    return ray
+
+
+class RayBackend:
+    """Evaluate a generation on ``workers`` Ray actors (None: every CPU of the cluster).
+
+    If Ray is already initialized in this process, that instance is used. Otherwise
+    ``address=None`` starts a local instance with ``workers`` CPUs, and ``"auto"`` or ``"HOST:PORT"``
+    connects to a running cluster (``ray start --head`` on one machine, ``ray start
+    --address=HOST:PORT`` on the others). Each actor takes one CPU and holds its env; ggp and the
+    env's package must be installed on every node. :meth:`close` kills the actors, and shuts Ray
+    down only if this backend started it.
+    """
+
+    name = "ray"
+
+    #: Chunks queued on an actor at once, so it starts the next as soon as one ends.
+    IN_FLIGHT = 2
+
+    def __init__(self, task: EnvTask, workers: int | None = None, address: str | None = None):
+        ray = self._ray = _import_ray()
+        workers = _check_workers(workers)
+        self.task = task
+        self.started_ray = False
+        if not ray.is_initialized():
+            quiet = dict(log_to_driver=False, logging_level=logging.WARNING)
+            if address is None:
+                ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, **quiet)
+            else:
+                ray.init(address=address, **quiet)
+            self.started_ray = True
+        cpus = int(ray.cluster_resources().get("CPU", 0))
+        if cpus < 1:
+            raise RuntimeError("the Ray cluster has no CPU for the ray backend's actors")
+        if workers is not None and workers > cpus:  # the extra actors would wait forever for a CPU
+            warnings.warn(f"workers={workers} but the Ray cluster has {cpus} CPUs: using {cpus} actors", stacklevel=2)
+            workers = cpus
+        self.workers = workers or cpus
+        self._actor_class = ray.remote(num_cpus=1, max_restarts=0)(_Evaluator)
+        self._actors = [self._actor_class.remote(task) for _ in range(self.workers)]
+        self._answered: set[int] = set()  # id() of the actors that have finished a call
+        self._closed = False
+
+    def evaluate(self, networks: list[Network], seeds: list[int]) -> EvalResult:
+        if self._closed:
+            raise RuntimeError("this RayBackend is closed")
+        ray = self._ray
+        networks, seeds = list(networks), [int(s) for s in seeds]
+        fitnesses, steps = np.empty(len(networks)), 0
+        pending = _chunks(len(networks), self.workers)
+        in_flight: dict = {}  # ObjectRef -> (actor index, actor, job)
+        load = [0] * self.workers  # calls queued on each slot; a retry takes a slot alone
+        while pending or in_flight:
+            for i in range(self.workers):
+                while pending and load[i] < self.IN_FLIGHT and not (pending[0][2] and load[i]):
+                    start, stop, retry = job = pending.popleft()
+                    actor = self._actors[i]
+                    in_flight[actor.evaluate.remote(start, networks[start:stop], seeds)] = (i, actor, job)
+                    load[i] += self.IN_FLIGHT if retry else 1
+            done, _ = ray.wait(list(in_flight), num_returns=1)
+            for ref in done:
+                i, actor, (start, stop, retry) = in_flight.pop(ref)
+                load[i] -= self.IN_FLIGHT if retry else 1
+                try:
+                    reply = ray.get(ref)
+                except ray.exceptions.RayError as e:  # the actor died, or the call failed
+                    if retry:
+                        first_line = str(e).strip().splitlines()[0] if str(e).strip() else ""
+                        hint = "" if id(actor) in self._answered else "; it had not finished a call: making the env may be what fails"
+                        raise EvaluationError(
+                            f"evaluating candidate {start} on {self.task.env_id} failed twice: its Ray actor failed "
+                            f"({type(e).__name__}: {first_line}){hint}"
+                        ) from None
+                    if self._actors[i] is actor:  # not yet replaced for another of its calls
+                        self._replace(i)
+                    pending.extendleft((c, c + 1, True) for c in reversed(range(start, stop)))
+                    continue
+                self._answered.add(id(actor))
+                if reply[0] != "ok":
+                    _raise_reply(reply)
+                fitnesses[start:stop] = reply[1]
+                steps += reply[2]
+        return EvalResult(fitnesses, steps)
+
+    def _replace(self, i: int) -> None:
+        """A fresh actor in slot ``i``; calls still queued on the old one fail and are retried."""
+        old, self._actors[i] = self._actors[i], self._actor_class.remote(self.task)
+        self._answered.discard(id(old))
+        try:
+            self._ray.kill(old)
+        except Exception:
+            pass
+
+    def close(self) -> None:
+        """Kill the actors; shut Ray down if this backend started it (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        for actor in self._actors:
+            try:
+                self._ray.kill(actor)
+            except Exception:
+                pass
+        self._actors = []
+        if self.started_ray:
+            self._ray.shutdown()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
