@@ -453,14 +453,14 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Play CHAMPION in rgb_array mode with no display and write an MP4 or a GIF with the "
                        "score and episode number on every frame (needs the report extra: pip install 'ggp[report]').")
     add_record_arguments(p)
-    p.set_defaults(func=run_record)
+    p.set_defaults(func=lambda args: run_record(args) and 0)
 
     p = sub.add_parser("report", help="write report.html and report.md for a run directory",
                        description="Write a self-contained report.html and a report.md into RUN_DIR: summary table, "
                        "fitness curve, species and network size over time, the champion's network and a GIF of it "
                        "playing (needs the report extra: pip install 'ggp[report]').")
     add_report_arguments(p)
-    p.set_defaults(func=run_report)
+    p.set_defaults(func=lambda args: run_report(args) and 0)
 
     return parser
 

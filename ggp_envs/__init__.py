@@ -15,10 +15,22 @@ __version__ = "0.1.0"
 #: Every id this package registers, with its entry point and registration settings.
 ENVS = {
     "ggp/FlappyBird-v0": dict(
-        entry_point="ggp_envs.flappy_bird:FlappyBirdEnv", max_episode_steps=10_000, reward_threshold=145.0
+        entry_point="ggp_envs.flappy_bird:FlappyBirdEnv",
+        vector_entry_point="ggp_envs.vector.flappy_bird:FlappyBirdVectorEnv",
+        max_episode_steps=10_000, reward_threshold=145.0
     ),
-    "ggp/Pong-v0": dict(entry_point="ggp_envs.pong.single:PongEnv", max_episode_steps=20_000, reward_threshold=5.0),
-    "ggp/Snake-v0": dict(entry_point="ggp_envs.snake:SnakeEnv", max_episode_steps=20_000, reward_threshold=19.0),
+    "ggp/Pong-v0": dict(
+        entry_point="ggp_envs.pong.single:PongEnv",
+        vector_entry_point="ggp_envs.vector.pong:PongVectorEnv",
+        max_episode_steps=20_000,
+        reward_threshold=5.0,
+    ),
+    "ggp/Snake-v0": dict(
+        entry_point="ggp_envs.snake:SnakeEnv",
+        vector_entry_point="ggp_envs.vector.snake:SnakeVectorEnv",
+        max_episode_steps=20_000,
+        reward_threshold=19.0,
+    ),
     "ggp/Platformer-v0": dict(
         entry_point="ggp_envs.platformer.env:PlatformerEnv", max_episode_steps=10_000, reward_threshold=130.0
     ),

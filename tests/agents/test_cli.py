@@ -213,3 +213,15 @@ def test_play_runs_an_episode_in_a_headless_window(tmp_path):
     out = ok(ggp(tmp_path, "play", "tiny/champion.json", "--episodes", "1")).stdout
     expected = load_champion(tmp_path / "tiny").evaluate(episodes=1, seed=0)[0]
     assert re.search(rf"episode 1 \(seed 0\): fitness {int(expected)} in \d+ steps", out), out
+
+
+def test_record_and_report_commands_exit_zero_and_write_files(tmp_path):
+    run = tmp_path / "r"
+    assert ggp(tmp_path, "train", "CartPole-v1", "--generations", "1", "--pop-size", "6", "--episodes", "1",
+               "--heldout-episodes", "1", "--out", str(run), "--quiet").returncode == 0
+    rep = ggp(tmp_path, "report", str(run), "--no-video")
+    assert rep.returncode == 0, rep.stderr
+    assert (run / "report.html").exists() and (run / "report.md").exists()
+    rec = ggp(tmp_path, "record", str(run), "--out", str(tmp_path / "c.gif"), "--max-steps", "20")
+    assert rec.returncode == 0, rec.stderr
+    assert (tmp_path / "c.gif").stat().st_size > 0

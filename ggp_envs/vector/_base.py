@@ -1,0 +1,265 @@
+"""What the batched ggp games share: spaces, seeding, action checks, autoreset, time limit, rendering.
+
+A batched game subclasses :class:`GameVectorEnv` and writes only its rules over arrays:
+``_reset_envs(idx)`` (start new episodes in the sub-envs ``idx``), ``_advance(actions, idx)``
+(one step of every sub-env; the sub-envs ``idx`` ended on the previous step and are reset
+instead of stepped), ``_observe()``, ``_info_values()`` and ``_load_template(i)`` (copy sub-env
+``i`` into the single env used for drawing).
+
+Parity with the single envs is the contract: sub-env ``i`` seeded with ``s`` draws the same
+random numbers, in the same order, as ``gym.make(id)`` reset with ``seed=s``, and computes the
+same float64 arithmetic in the same order, so observations, rewards, flags and scores are
+identical (``tests/envs/test_vector.py`` checks it).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from ggp_envs import ENVS
+from ggp_envs._base import GameEnv, check_range
+
+__all__ = ["GameVectorEnv", "UniformStreams", "default_max_steps"]
+
+_MAX_ENVS = 1 << 24
+
+
+def default_max_steps(env_id: str) -> int | None:
+    """The ``max_episode_steps`` that ``ggp_envs`` registers for ``env_id``."""
+    return ENVS[env_id].get("max_episode_steps")
+
+
+class UniformStreams:
+    """Each sub-env's generator, with the doubles it will return from ``random()`` drawn ahead.
+
+    ``gen.random(k)`` returns the same numbers as ``k`` calls of ``gen.random()``, so a game whose
+    every draw is ``np_random.random()`` (Flappy Bird, Snake) can read its draws from row ``i`` of
+    ``buf`` at column ``cur[i]`` and advance ``cur[i]``, for many sub-envs in one numpy operation.
+    ``keep`` past values stay readable before ``cur`` after a refill (Flappy Bird's pipe queue is
+    the last values drawn). :meth:`ensure` tops rows up before a step could run out;
+    ``on_refill(i)`` is called whenever row ``i`` changed (to update tables derived from it).
+    """
+
+    def __init__(self, num_envs: int, size: int, keep: int = 0, on_refill=None):
+        self.size = size
+        self.keep = keep
+        self.on_refill = on_refill
+        self.gens: list[np.random.Generator | None] = [None] * num_envs
+        self.buf = np.zeros((num_envs, size))
+        self.cur = np.full(num_envs, size, dtype=np.int64)
+        self.refills = 0  # rows topped up so far (for tests and tuning)
+
+    def seed(self, i: int, seed: int | None) -> None:
+        """Give sub-env ``i`` the generator ``seeding.np_random(seed)``, as ``Env.reset(seed=seed)`` does."""
+        gen = self.gens[i] = seeding.np_random(seed)[0]
+        self.buf[i, : self.keep] = 0.5  # no history yet: any valid draw
+        self.buf[i, self.keep :] = gen.random(self.size - self.keep)
+        self.cur[i] = self.keep
+        if self.on_refill is not None:
+            self.on_refill(i)
+
+    def ensure(self, idx: np.ndarray, need: int) -> None:
+        """Make at least ``need`` draws readable for each sub-env in ``idx``."""
+        low = idx[self.cur[idx] > self.size - need]
+        for i in low.tolist():
+            c = int(self.cur[i])
+            rest = self.buf[i, c - self.keep :].copy()
+            self.buf[i, : rest.size] = rest
+            self.buf[i, rest.size :] = self.gens[i].random(self.size - rest.size)
+            self.cur[i] = self.keep
+            self.refills += 1
+            if self.on_refill is not None:
+                self.on_refill(i)
+
+    def take(self, idx: np.ndarray) -> np.ndarray:
+        """The next draw of each sub-env in ``idx`` (distinct indices), advancing them."""
+        c = self.cur[idx]
+        self.cur[idx] = c + 1
+        return self.buf[idx, c]
+
+
+class GameVectorEnv(VectorEnv):
+    """Base class of the batched ggp games (not registered itself).
+
+    Subclasses set ``single_env_class`` (the single env whose rules they batch), ``env_id`` and
+    ``info_keys`` (the keys of the single env's ``info``), and call ``super().__init__`` with the
+    game's arguments, which are checked by building one single env (also used for rendering).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30, "autoreset_mode": AutoresetMode.NEXT_STEP}
+    single_env_class: type[GameEnv]
+    env_id: str
+    info_keys: tuple[str, ...] = ("score",)
+
+    def __init__(self, num_envs: int, max_episode_steps: int | None, render_mode: str | None, game_kwargs: dict):
+        self.num_envs = check_range("num_envs", num_envs, 1, _MAX_ENVS, integer=True)
+        if max_episode_steps is not None:
+            max_episode_steps = check_range("max_episode_steps", max_episode_steps, 1, 1 << 62, integer=True)
+        self.max_episode_steps = max_episode_steps
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"invalid render_mode={render_mode!r} for {type(self).__name__}: expected None or one of "
+                f"{self.metadata['render_modes']} (for 'human', use the single env gym.make({self.env_id!r}))"
+            )
+        self.render_mode = render_mode
+        # The single env checks the game's arguments, gives the spaces and draws the frames.
+        self.template = self.single_env_class(render_mode=render_mode, **game_kwargs)
+        self.metadata = dict(self.metadata, render_fps=self.template.metadata["render_fps"])
+        self.single_observation_space = self.template.observation_space
+        self.single_action_space = self.template.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._n_actions = int(self.single_action_space.n)
+        self._elapsed = np.zeros(self.num_envs, dtype=np.int64)  # steps since each sub-env's reset
+        self._needs_reset = np.zeros(self.num_envs, dtype=np.bool_)  # ended on the last step
+        self._started = False
+        self._all = np.ones(self.num_envs, dtype=np.bool_)
+        self._all.flags.writeable = False
+
+    # ------------------------------------------------------------ per-game rules
+    def _seed_env(self, i: int, seed: int | None) -> None:  # pragma: no cover - every game overrides it
+        raise NotImplementedError
+
+    def _has_generator(self, i: int) -> bool:  # pragma: no cover - every game overrides it
+        raise NotImplementedError
+
+    def _reset_envs(self, idx: np.ndarray) -> None:  # pragma: no cover - every game overrides it
+        raise NotImplementedError
+
+    def _advance(self, actions: np.ndarray, idx: np.ndarray):  # pragma: no cover - every game overrides it
+        raise NotImplementedError
+
+    def _observe(self) -> np.ndarray:  # pragma: no cover - every game overrides it
+        raise NotImplementedError
+
+    def _info_values(self) -> tuple[np.ndarray, ...]:  # pragma: no cover - every game overrides it
+        raise NotImplementedError
+
+    def _load_template(self, i: int) -> None:  # pragma: no cover - games that render override it
+        raise NotImplementedError
+
+    # ------------------------------------------------------------------- gym API
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
+        """Reset every sub-env (or those in ``options["reset_mask"]``).
+
+        ``seed``: None (keep each sub-env's generator; random ones on first use), an int ``s``
+        (sub-env ``i`` gets ``s + i``, as ``SyncVectorEnv`` seeds) or a list of ``num_envs``
+        ints or Nones.
+        """
+        n = self.num_envs
+        if seed is None:
+            seeds = [None] * n
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            super().reset(seed=int(seed))
+            seeds = [int(seed) + i for i in range(n)]
+        elif isinstance(seed, (list, tuple)) and len(seed) == n:
+            seeds = list(seed)
+        else:
+            raise ValueError(
+                f"invalid seed={seed!r}: expected None, an int or a list of num_envs={n} ints or Nones"
+            )
+        mask = None if options is None else options.get("reset_mask")
+        if mask is None:
+            idx = np.arange(n)
+        else:
+            mask = np.asarray(mask)
+            if mask.shape != (n,) or mask.dtype != np.bool_ or not mask.any():
+                raise ValueError(
+                    f"invalid options['reset_mask']: expected a bool array of shape ({n},) with at least one True"
+                )
+            if not self._started and not mask.all():
+                raise ValueError("the first reset must reset every sub-env: leave out options['reset_mask']")
+            idx = np.flatnonzero(mask)
+        for i in idx.tolist():
+            if seeds[i] is not None or not self._has_generator(i):
+                self._seed_env(i, seeds[i])
+        self._reset_envs(idx)
+        self._elapsed[idx] = 0
+        self._needs_reset[idx] = False
+        self._started = True
+        obs = self._observe()
+        if mask is None:
+            return obs, self._info()
+        info = {}
+        for key, value in zip(self.info_keys, self._info_values()):
+            info[key] = np.where(mask, value, 0)
+            info["_" + key] = mask.copy()
+        return obs, info
+
+    def step(self, actions):
+        """Step every sub-env; a sub-env that ended on the previous step is reset instead (next-step autoreset).
+
+        ``_advance`` returns ``(reward, terminated, truncated)`` for every sub-env (``truncated``
+        may be None: the game never truncates by itself); here the reset sub-envs get reward 0 and
+        no flags, and the time limit is applied.
+        """
+        if not self._started:
+            raise RuntimeError(f"{type(self).__name__}: call reset() before step()")
+        a = self._check_actions(actions)
+        idx = np.flatnonzero(self._needs_reset)
+        reward, terminated, truncated = self._advance(a, idx)
+        elapsed = self._elapsed
+        elapsed += 1
+        if idx.size:
+            elapsed[idx] = 0
+            reward[idx] = 0.0
+            terminated[idx] = False
+        if self.max_episode_steps is None:
+            if truncated is None:
+                truncated = np.zeros(self.num_envs, dtype=np.bool_)
+        elif truncated is None:
+            truncated = elapsed >= self.max_episode_steps  # reset sub-envs are at 0 < the limit
+        else:
+            truncated |= elapsed >= self.max_episode_steps
+        if idx.size:
+            truncated[idx] = False
+        self._needs_reset = terminated | truncated
+        return self._observe(), reward, terminated, truncated, self._info()
+
+    def _info(self) -> dict:
+        """Every sub-env's info (as ``SyncVectorEnv`` batches it); the ``_key`` masks are all True, read-only."""
+        info = {}
+        for key, value in zip(self.info_keys, self._info_values()):
+            info[key] = value.copy()
+            info["_" + key] = self._all
+        return info
+
+    def _check_actions(self, actions) -> np.ndarray:
+        """The actions as an int64 array of shape ``(num_envs,)``; a clear ValueError otherwise."""
+        a = actions if type(actions) is np.ndarray else np.asarray(actions)
+        n = self._n_actions
+        if a.shape == (self.num_envs,) and a.dtype.kind in "iu":
+            # Viewed unsigned, negative actions are huge: one reduction checks both ends.
+            if int(a.view(f"u{a.dtype.itemsize}").max()) < n:
+                return a if a.dtype == np.int64 else a.astype(np.int64)
+        names = ", ".join(f"{i} = {name}" for i, name in enumerate(self.template.action_names))
+        raise ValueError(
+            f"invalid actions {actions!r} for {type(self).__name__}: expected an integer array of shape "
+            f"({self.num_envs},) with every entry in Discrete({n}): {names}"
+        )
+
+    # ----------------------------------------------------------------- rendering
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """In ``rgb_array`` mode, one ``(height, width, 3)`` frame per sub-env, drawn by the single env."""
+        if self.render_mode is None:
+            from gymnasium import logger
+
+            logger.warn(
+                "You are calling render method without specifying any render mode. "
+                f'You can specify the render_mode at initialization, e.g. gym.make_vec("{self.env_id}", '
+                'num_envs=..., vectorization_mode="vector_entry_point", render_mode="rgb_array")'
+            )
+            return None
+        frames = []
+        for i in range(self.num_envs):
+            self._load_template(i)
+            frames.append(self.template.render())
+        return tuple(frames)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self.template.close()

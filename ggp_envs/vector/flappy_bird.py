@@ -1,0 +1,215 @@
+"""Flappy Bird batched in numpy: the rules of :class:`ggp_envs.flappy_bird.FlappyBirdEnv` over arrays."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ggp_envs.flappy_bird import (
+    _BIRD_RIGHT,
+    _PIPE_TOUCH_X,
+    ALIVE_REWARD,
+    BIRD_R,
+    BIRD_X,
+    DEATH_REWARD,
+    FIRST_PIPE_X,
+    GROUND_Y,
+    MAX_FALL,
+    PIPE_REWARD,
+    START_Y,
+    VELOCITY_SCALE,
+    WIDTH,
+    FlappyBirdEnv,
+)
+from ggp_envs.vector._base import GameVectorEnv, UniformStreams, default_max_steps
+
+__all__ = ["FlappyBirdVectorEnv"]
+
+
+class FlappyBirdVectorEnv(GameVectorEnv):
+    """``num_envs`` games of ``ggp/FlappyBird-v0`` stepped together, identical to as many single envs.
+
+    Same game, spaces (batched), rewards, ``info["score"]`` and arguments as
+    :class:`~ggp_envs.flappy_bird.FlappyBirdEnv`; see its docstring for the rules. Sub-env ``i``
+    reset with seed ``s`` plays exactly as ``gym.make("ggp/FlappyBird-v0")`` reset with ``s``:
+    same observations (float32, bit for bit), rewards, flags and scores for the same actions.
+
+    ## Vector API
+
+    - Observations: ``(num_envs, n)`` float32 arrays, a new one each step (Fortran-ordered, as
+      CartPoleVectorEnv's); rewards float64, flags bool, ``info[key]`` arrays with all-True
+      ``info["_" + key]`` masks, as ``SyncVectorEnv`` batches them.
+    - Actions: an integer array of shape ``(num_envs,)``, each 0 (idle) or 1 (flap).
+    - Autoreset: ``AutoresetMode.NEXT_STEP``: the step after a sub-env ended resets it, returning
+      its first observation with reward 0, ``terminated = truncated = False`` and ignoring its action.
+    - Seeding: ``reset(seed=s)`` seeds sub-env ``i`` with ``s + i`` (as ``SyncVectorEnv``),
+      ``reset(seed=[s0, s1, ...])`` with one seed each; ``options={"reset_mask": mask}`` resets
+      only some sub-envs.
+    - ``max_episode_steps`` (default 10,000, the registration's): truncation after that many
+      steps of an episode, as the registered ``TimeLimit``; None for no limit.
+    - ``render_mode``: None or ``"rgb_array"`` (a tuple of one frame per sub-env).
+
+    ## Example
+
+    >>> import gymnasium as gym
+    >>> import ggp_envs
+    >>> envs = gym.make_vec("ggp/FlappyBird-v0", num_envs=4, vectorization_mode="vector_entry_point")
+    >>> obs, info = envs.reset(seed=0)
+    >>> obs.shape, info["score"].tolist()
+    ((4, 8), [0, 0, 0, 0])
+    """
+
+    single_env_class = FlappyBirdEnv
+    env_id = "ggp/FlappyBird-v0"
+    info_keys = ("score",)
+    stream_size = 512  #: doubles drawn ahead per sub-env (the pipe table adds 48 bytes per draw)
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        gap_size: float = 100.0,
+        pipe_spacing: float = 180.0,
+        scroll_speed: float = 4.0,
+        gravity: float = 1.0,
+        flap_strength: float = 9.0,
+        max_episode_steps: int | None = default_max_steps("ggp/FlappyBird-v0"),
+        render_mode: str | None = None,
+    ):
+        super().__init__(
+            num_envs,
+            max_episode_steps,
+            render_mode,
+            dict(gap_size=gap_size, pipe_spacing=pipe_spacing, scroll_speed=scroll_speed, gravity=gravity,
+                 flap_strength=flap_strength),
+        )
+        t = self.template
+        n = self.num_envs
+        self._gap = t.gap_size
+        self._spacing = t.pipe_spacing
+        self._speed = t.scroll_speed
+        self._gravity = t.gravity
+        self._flap = -t.flap_strength
+        self._low = t.gap_top_low
+        self._span = t.gap_top_high - t.gap_top_low
+        self._n_pipes = t._n_pipes
+        self._dx2 = t.pipe_spacing / WIDTH
+        size = self.stream_size
+        # A table over each sub-env's draws j (made at each refill), so a new pipe is one lookup:
+        # the gap's limits as the death test uses them (a death needs bird top <= lo or bird
+        # bottom >= hi, the neighbouring doubles of the gap's edges: the same as the single
+        # env's strict tests), then the pipe entries of the observation for pipes j and j + 1.
+        self._table = np.zeros((n, size, 6))
+        self._table_flat = self._table.reshape(n * size, 6)
+        # The pipe queue (next pipe first) of sub-env i is its last n_pipes draws; one more is
+        # kept for the pipe just passed, which is still drawn.
+        self._streams = UniformStreams(n, size, keep=self._n_pipes + 1, on_refill=self._tabulate)
+
+        self._state = np.empty((3, n))  # rows: bird y, bird velocity, left edge x of the next pipe
+        self._state[:] = _START[:, None]
+        self._pipes = np.zeros((n, 2))  # the next pipe's (lo, hi) from the table
+        self._score = np.zeros(n, dtype=np.int64)
+        # The observation, transposed: one row per entry (the pipe rows change only with the
+        # pipes). Returned as a transposed copy, (num_envs, 8) in Fortran order, as CartPole's.
+        self._obs = np.zeros((8, n), dtype=np.float32)
+
+    # -------------------------------------------------------------------- rules
+    def _tabulate(self, i):
+        top = self._low + self._span * self._streams.buf[i]
+        bottom = top + self._gap
+        table = self._table[i]
+        table[:, 0] = np.nextafter(top, -np.inf)
+        table[:, 1] = np.nextafter(bottom, np.inf)
+        table[:, 2] = top / GROUND_Y
+        table[:, 3] = bottom / GROUND_Y
+        table[:-1, 4:] = table[1:, 2:4]
+
+    def _seed_env(self, i, seed):
+        self._streams.seed(i, seed)
+
+    def _has_generator(self, i):
+        return self._streams.gens[i] is not None
+
+    def _reset_envs(self, idx):
+        self._state[:, idx] = _START[:, None]
+        self._score[idx] = 0
+        self._streams.cur[idx] += self._n_pipes  # reset draws the whole queue
+        self._new_pipes(idx)
+
+    def _new_pipes(self, idx):
+        """Look up the next pipes of the sub-envs ``idx`` (after a pass or a reset), then refill if due."""
+        s = self._streams
+        rows = self._table_flat.take(idx * s.size + (s.cur[idx] - self._n_pipes), axis=0)
+        self._pipes[idx] = rows[:, :2]
+        self._obs[3:5, idx] = rows[:, 2:4].T
+        self._obs[6:8, idx] = rows[:, 4:].T
+        s.ensure(idx, self._n_pipes)  # room for the next reset or pass
+
+    def _advance(self, actions, idx):
+        y, vy, x = self._state
+        # Bird: a flap sets the velocity, otherwise gravity accelerates the fall up to MAX_FALL.
+        vy += self._gravity
+        np.minimum(vy, MAX_FALL, out=vy)
+        np.putmask(vy, actions.astype(np.bool_), self._flap)
+        y += vy
+        x -= self._speed  # pipes scroll left
+
+        # Deaths: ground, ceiling, or the next pipe while it overlaps the bird horizontally
+        # (only the next pipe can: pipe_spacing >= 100 > 52 + 24).
+        overlap = x >= _PIPE_TOUCH_X
+        overlap &= x < _BIRD_RIGHT
+        lo = self._pipes[:, 0]
+        hi = self._pipes[:, 1]
+        bottom = y + BIRD_R
+        dead = y - BIRD_R <= overlap * lo  # the ceiling is 0 where no pipe overlaps; lo > 0
+        dead |= bottom >= GROUND_Y
+        hit = bottom >= hi
+        hit &= overlap
+        dead |= hit
+        reward = _REWARDS.take(dead.view(np.uint8))
+
+        # Passes by birds alive that were not reset this step: next pipe, one new draw each.
+        p = (x < _PIPE_TOUCH_X).nonzero()[0]
+        if p.size:
+            p = p[~(dead[p] | self._needs_reset[p])]
+            if p.size:
+                self._score[p] += 1
+                x[p] += self._spacing
+                reward[p] = ALIVE_REWARD + PIPE_REWARD
+                self._streams.cur[p] += 1
+                self._new_pipes(p)
+        if idx.size:
+            self._reset_envs(idx)
+        return reward, dead, None
+
+    def _observe(self):
+        o = self._obs
+        y, vy, x = self._state
+        v = y / GROUND_Y
+        np.maximum(v, 0.0, out=v)
+        np.minimum(v, 1.0, out=o[0])
+        v = vy / VELOCITY_SCALE
+        np.maximum(v, -1.0, out=v)
+        np.minimum(v, 1.0, out=o[1])
+        dx1 = x - BIRD_X
+        dx1 /= WIDTH
+        dx2 = dx1 + self._dx2
+        np.minimum(dx1, 1.0, out=o[2])
+        np.minimum(dx2, 1.0, out=o[5])
+        return o.copy().T
+
+    def _info_values(self):
+        return (self._score,)
+
+    # ---------------------------------------------------------------- rendering
+    def _load_template(self, i):
+        t = self.template
+        s = self._streams
+        c = int(s.cur[i]) - self._n_pipes
+        t.bird_y, t.bird_vy, t.pipe_x = self._state[:, i].tolist()
+        t.gap_tops = (self._low + self._span * s.buf[i, c : c + self._n_pipes]).tolist()
+        t.score = int(self._score[i])
+        t.passed_gap_top = float(self._low + self._span * s.buf[i, c - 1]) if t.score > 0 else None
+        t.frame = int(self._elapsed[i])
+
+
+_START = np.array([START_Y, 0.0, float(FIRST_PIPE_X)])  # bird y, velocity, next pipe x at reset
+_REWARDS = np.array([ALIVE_REWARD, DEATH_REWARD])  # by death
