@@ -179,6 +179,8 @@ class _Run:
         self.elapsed = 0.0
         self.last_best = -math.inf
         self._last_row = None
+        self.backend = None  # made by loop(); may carry state of its own (state_dict/load_state_dict)
+        self._backend_state = None
 
     # ------------------------------------------------------------------ files
     @property
@@ -209,6 +211,7 @@ class _Run:
             "generation": self.strategy.generation,
             "trainer": {"evaluations": self.evaluations, "env_steps": self.env_steps, "elapsed": self.elapsed, "last_best": self.last_best},
             "log_row": self._last_row,  # restores the log's last line if a crash cut it off
+            "backend": self.backend.state_dict() if hasattr(self.backend, "state_dict") else None,
             "strategy": self.strategy.state_dict(),
         }
         self._snapshot = (self.strategy.generation, json.dumps(data) + "\n")
@@ -229,6 +232,7 @@ class _Run:
         self.evaluations, self.env_steps, self.elapsed = int(t["evaluations"]), int(t["env_steps"]), float(t["elapsed"])
         self.last_best = float(t["last_best"])
         self._last_row = data.get("log_row")
+        self._backend_state = data.get("backend")
         # drop log lines past the checkpoint: they are recomputed, identically
         log = self.run_dir / "log.jsonl"
         if log.exists():
@@ -263,7 +267,9 @@ class _Run:
 
     def loop(self) -> TrainResult:
         cfg, strategy = self.cfg, self.strategy
-        backend = _make_backend(self.task, cfg)
+        backend = self.backend = _make_backend(self.task, cfg)
+        if self._backend_state is not None and hasattr(backend, "load_state_dict"):
+            backend.load_state_dict(self._backend_state)
         self.snapshot()
         bar = _progress(cfg, self.progress, strategy.generation)
         stopped_by = None
@@ -282,6 +288,8 @@ class _Run:
                 self.evaluations += len(candidates)
                 self.env_steps += result.steps
                 row = self.log_row(networks, result, seconds, species_sizes)
+                if hasattr(backend, "after_generation"):  # a stateful evaluator (self-play's hall of fame)
+                    row.update(backend.after_generation(strategy, result) or {})
                 self.last_best = row["best"]
                 self.append_log(row)
                 self._last_row = row
