@@ -27,7 +27,7 @@ from pettingzoo.utils.conversions import parallel_to_aec, parallel_to_aec_wrappe
 
 from ggp_envs._base import GameEnv, check_range
 from ggp_envs.pong import rules as R
-from ggp_envs.pong.draw import court, draw_pong
+from ggp_envs.pong.draw import CourtView
 from ggp_envs.pong.rules import PongRules
 from ggp_envs.pong.single import PongEnv
 
@@ -247,7 +247,7 @@ def _action_index(agent: str, action) -> int:
     raise ValueError(f"invalid action {action!r} for {agent}: expected an integer in Discrete(3): {choices}")
 
 
-class PongMatchView(GameEnv):
+class PongMatchView(CourtView, GameEnv):
     """The canvas and window of :class:`PongParallelEnv`: ``GameEnv``'s rendering, used as a part."""
 
     metadata = PongEnv.metadata
@@ -257,17 +257,6 @@ class PongMatchView(GameEnv):
     def __init__(self, render_mode: str | None, rules: PongRules):
         super().__init__(render_mode)
         self.rules = rules
-        self._background = None
-
-    def _draw(self, surface) -> None:
-        if self._background is None:
-            self._background = court()
-        draw_pong(surface, self.rules, self._background, self._text)
-
-    def __getstate__(self):
-        state = super().__getstate__()
-        state["_background"] = None
-        return state
 
 
 # ------------------------------------------------------------- constructors

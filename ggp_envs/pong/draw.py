@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from ggp_envs.pong import rules as R
 
-__all__ = ["court", "draw_pong", "BACKGROUND", "LINE", "LEFT", "RIGHT", "BALL"]
+__all__ = ["CourtView", "court", "draw_pong", "BACKGROUND", "LINE", "LEFT", "RIGHT", "BALL"]
 
 BACKGROUND = (16, 20, 28)
 LINE = (90, 96, 110)
@@ -45,3 +45,23 @@ def draw_pong(surface, rules: R.PongRules, background, text) -> None:
     surface.fill(BALL, (int(rules.bx) - b, int(rules.by) - b, 2 * b, 2 * b))
     text(surface, str(rules.score_left), (R.WIDTH // 2 - 40, 8), 32, LEFT)
     text(surface, str(rules.score_right), (R.WIDTH // 2 + 26, 8), 32, RIGHT)
+
+
+class CourtView:
+    """Mixin for a ``GameEnv`` whose ``self.rules`` is a :class:`PongRules`: draws it, caches the court.
+
+    Both Pong envs use it, so there is one drawing of a Pong state; the cached background is a
+    pygame Surface and is dropped when pickling.
+    """
+
+    _background = None
+
+    def _draw(self, surface) -> None:
+        if self._background is None:
+            self._background = court()
+        draw_pong(surface, self.rules, self._background, self._text)
+
+    def __getstate__(self):
+        state = super().__getstate__()
+        state["_background"] = None
+        return state

@@ -10,13 +10,13 @@ from gymnasium import spaces
 
 from ggp_envs._base import GameEnv, check_range
 from ggp_envs.pong import rules as R
-from ggp_envs.pong.draw import court, draw_pong
+from ggp_envs.pong.draw import CourtView
 from ggp_envs.pong.rules import ComputerPaddle, PongRules
 
 __all__ = ["PongEnv", "heuristic"]
 
 
-class PongEnv(GameEnv):
+class PongEnv(CourtView, GameEnv):
     """Pong against a computer paddle: return the ball, make the computer miss.
 
     ## Description
@@ -115,7 +115,6 @@ class PongEnv(GameEnv):
         self.computer = ComputerPaddle(self.rules, 1, self.computer_reaction, self.computer_error)
         self._over = False
         self._last = None
-        self._background = None
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -151,15 +150,6 @@ class PongEnv(GameEnv):
         return obs, reward, terminated, False, info
 
     # ---------------------------------------------------------------- drawing
-    def _draw(self, surface) -> None:
-        if self._background is None:
-            self._background = court()
-        draw_pong(surface, self.rules, self._background, self._text)
-
-    def __getstate__(self):
-        state = super().__getstate__()
-        state["_background"] = None
-        return state
 
 
 _AIM = 0.1  # 12 px: how far off the paddle centre the heuristic meets the ball
