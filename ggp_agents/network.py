@@ -11,12 +11,25 @@ sinks: nothing reads from them). Hidden layers use ``hidden_activation``, the ou
 ``output_activation``.
 
 :func:`stack` pads the networks of a generation into one :class:`NetworkBatch` whose forward
-pass is a handful of batched matrix products per step, whatever the topologies.
+pass is a few array operations per column and layer, whatever the topologies.
+
+**One summation order, so every forward pass gives the same bits.** A node's input is summed in
+one fixed order on every path: its bias (plus ``0.0``, which turns a ``-0.0`` bias into ``+0.0``),
+then ``value_j * weight_j`` for its columns ``j`` in increasing order, one rounded multiply and
+one rounded add at a time, never a BLAS dot product (whose blocking depends on the length and
+the machine). A zero weight adds ``±0.0``, which leaves a sum that is not ``-0.0`` unchanged, and
+the sum never is ``-0.0`` since it starts from ``+0.0`` or a non-zero bias; so skipping zero
+weights (:meth:`Network.activate` walks only the connections) and adding the zero-padded columns
+of a batch give the same floats, bit for bit, whenever the values are finite. Activations are
+applied to numpy arrays on every path (``np.tanh`` on arrays is not ``math.tanh``). Hence
+``Network.activate``, ``Network.activate_batch`` and ``NetworkBatch.activate`` agree exactly, and
+a batched evaluation reproduces a serial one (``ggp_agents.batched``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -95,6 +108,30 @@ class Network:
         if X.shape[-1] != self.n_inputs:
             raise ValueError(f"network expects {self.n_inputs} inputs, got an input of shape {X.shape}")
 
+    @cached_property
+    def _plan(self) -> tuple:
+        """Per layer, per node: ``(bias + 0.0, ((column, weight), ...))`` over its non-zero weights in column order."""
+        layers = []
+        for w, b in zip(self.weights, self.biases):
+            nodes = []
+            for k in range(w.shape[1]):
+                col = w[:, k]
+                nz = np.flatnonzero(col)
+                nodes.append((float(b[k]) + 0.0, tuple(zip(nz.tolist(), col[nz].tolist()))))
+            layers.append(tuple(nodes))
+        return tuple(layers)
+
+    @cached_property
+    def _rows(self) -> tuple:
+        """Per layer, the columns with a non-zero weight (what :meth:`activate_batch` adds)."""
+        return tuple(np.flatnonzero(np.any(w != 0, axis=1)).tolist() for w in self.weights)
+
+    def __getstate__(self) -> dict:  # the cached plans are rebuilt where they are used
+        state = dict(self.__dict__)
+        state.pop("_plan", None)
+        state.pop("_rows", None)
+        return state
+
     def activate(self, x) -> np.ndarray:
         """Outputs for one input vector of length ``n_inputs``."""
         x = np.asarray(x, dtype=np.float64)
@@ -102,16 +139,24 @@ class Network:
             if x.ndim != 1:
                 raise ValueError(f"activate takes one input vector of length {self.n_inputs}; got shape {x.shape} (use activate_batch)")
             self._check_width(x)
-        # The same computation as activate_batch on one row, without the batch axis (a hot path:
-        # trainers call it once per env step).
-        last = len(self.weights) - 1
-        v = x
-        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
-            out = v @ w + b
-            if i == last:
-                return ACTIVATIONS[self.output_activation](out)
-            v = np.concatenate((v, ACTIVATIONS[self.hidden_activation](out)))
-        raise AssertionError("unreachable")
+        # A hot path (trainers call it once per env step): the sums in plain Python floats (the same
+        # rounded multiplies and adds as numpy's), over the connections only; see the module docstring.
+        plan = self._plan
+        v = x.tolist()
+        hidden = ACTIVATIONS[self.hidden_activation]
+        for nodes in plan[:-1]:
+            pre = []
+            for s, conns in nodes:
+                for j, w in conns:
+                    s += v[j] * w
+                pre.append(s)
+            v += hidden(np.array(pre, dtype=np.float64)).tolist()
+        pre = []
+        for s, conns in plan[-1]:
+            for j, w in conns:
+                s += v[j] * w
+            pre.append(s)
+        return ACTIVATIONS[self.output_activation](np.array(pre, dtype=np.float64))
 
     def activate_batch(self, X) -> np.ndarray:
         """Outputs of shape ``(B, n_outputs)`` for inputs of shape ``(B, n_inputs)``."""
@@ -120,13 +165,21 @@ class Network:
             raise ValueError(f"activate_batch takes inputs of shape (B, {self.n_inputs}); got {X.shape}")
         self._check_width(X)
         hidden = ACTIVATIONS[self.hidden_activation]
-        last = len(self.weights) - 1
-        v = X
-        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
-            out = v @ w + b
+        B = X.shape[0]
+        v = np.empty((B, self.n_inputs + self.n_nodes))
+        v[:, : self.n_inputs] = X
+        start, last = self.n_inputs, len(self.weights) - 1
+        for i, (w, b, rows) in enumerate(zip(self.weights, self.biases, self._rows)):
+            out = np.empty((B, w.shape[1]))
+            out[:] = b + 0.0
+            term = np.empty_like(out)
+            for j in rows:
+                np.multiply(v[:, j, None], w[j], out=term)
+                out += term
             if i == last:
                 return ACTIVATIONS[self.output_activation](out)
-            v = np.concatenate([v, hidden(out)], axis=1)
+            v[:, start : start + w.shape[1]] = hidden(out)
+            start += w.shape[1]
         raise AssertionError("unreachable")
 
     # --------------------------------------------------------------- plain data
@@ -170,7 +223,9 @@ class NetworkBatch:
     Layer ``l`` of the batch holds layer ``l`` of every network (zero-padded to the largest);
     a network with fewer hidden layers gets empty ones, and its output layer is moved to the
     end, which changes nothing since outputs read only from earlier columns. Padded columns have
-    zero outgoing weights, so they never affect a real node.
+    zero outgoing weights, so they never affect a real node, and the forward pass sums in the
+    order of :meth:`Network.activate` (module docstring): the outputs equal each network's own,
+    bit for bit. :meth:`select` picks networks (with repeats) without re-stacking.
     """
 
     def __init__(self, networks: list[Network]):
@@ -203,20 +258,69 @@ class NetworkBatch:
                 self.weights[L][p][rows, :size] = net.weights[l]
                 self.biases[L][p, 0, :size] = net.biases[l]
                 cols.extend(range(int(starts[L]), int(starts[L]) + size))
-        self.P = P
+        self._prepare()
+
+    def _prepare(self) -> None:
+        """Derived arrays: the number of networks, bias starts and the non-zero columns, feature-major."""
+        self.P = P = self.weights[0].shape[0]
+        self._starts = [w.shape[1] for w in self.weights]
+        # Feature-major layout: a row per (network, input) pair on the last axis, so every
+        # operation runs along one long contiguous axis. -0.0 biases become +0.0 (module docstring).
+        self._bias0 = [np.ascontiguousarray(b[:, 0, :].T) + 0.0 for b in self.biases]  # (size, P)
+        self._cols = []  # per layer: the columns with a non-zero weight in some network
+        self._wt = []  # per layer: their weights, (n_cols, size, P)
+        for w in self.weights:
+            cols = np.flatnonzero(np.any(w != 0, axis=(0, 2)))
+            self._cols.append(cols.tolist())
+            self._wt.append(np.ascontiguousarray(w[:, cols, :].transpose(1, 2, 0)))
+        self._expanded = {}  # B -> (biases, weights) repeated B times along the row axis
+
+    def _layout(self, B: int) -> tuple:
+        if B == 1:
+            return self._bias0, self._wt
+        if B not in self._expanded:
+            self._expanded.clear()  # one B at a time is what callers use
+            self._expanded[B] = (
+                [np.repeat(b, B, axis=-1) for b in self._bias0],
+                [np.repeat(w, B, axis=-1) for w in self._wt],
+            )
+        return self._expanded[B]
+
+    def select(self, index) -> "NetworkBatch":
+        """The batch of networks ``index`` (an int array; repeats allowed), in that order."""
+        index = np.asarray(index, dtype=np.intp)
+        if index.ndim != 1 or index.size == 0:
+            raise ValueError(f"select takes a non-empty 1-D array of network indices, got shape {index.shape}")
+        if index.min() < 0 or index.max() >= self.P:
+            raise ValueError(f"select: network indices must be in 0..{self.P - 1}")
+        out = object.__new__(NetworkBatch)
+        out.n_inputs, out.n_outputs = self.n_inputs, self.n_outputs
+        out.hidden_activation, out.output_activation = self.hidden_activation, self.output_activation
+        out.sizes = list(self.sizes)
+        out.weights = [w[index] for w in self.weights]
+        out.biases = [b[index] for b in self.biases]
+        out._prepare()
+        return out
 
     def activate(self, X) -> np.ndarray:
         X = np.asarray(X, dtype=np.float64)
         if X.ndim != 3 or X.shape[0] != self.P or X.shape[2] != self.n_inputs:
             raise ValueError(f"NetworkBatch.activate takes inputs of shape ({self.P}, B, {self.n_inputs}); got {X.shape}")
         hidden = ACTIVATIONS[self.hidden_activation]
-        v = X
+        P, B = X.shape[:2]
+        R = P * B  # rows: network p, input b is row p * B + b
+        biases, weights = self._layout(B)
+        v = np.empty((self.n_inputs + sum(self.sizes), R))
+        v[: self.n_inputs] = X.reshape(R, self.n_inputs).T
         last = len(self.weights) - 1
-        for l, (w, b) in enumerate(zip(self.weights, self.biases)):
-            out = np.matmul(v, w) + b
+        for l, (start, size, b0, cols, wt) in enumerate(zip(self._starts, self.sizes, biases, self._cols, weights)):
+            terms = v[cols][:, None, :] * wt  # every value * weight product of the layer, rounded once each
+            out = b0.copy()
+            for term in terms:  # then added column by column in increasing order, as Network.activate sums
+                out += term
             if l == last:
-                return ACTIVATIONS[self.output_activation](out)
-            v = np.concatenate([v, hidden(out)], axis=2)
+                return ACTIVATIONS[self.output_activation](out).T.reshape(P, B, size)
+            v[start : start + size] = hidden(out)
         raise AssertionError("unreachable")
 
 

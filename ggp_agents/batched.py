@@ -1,0 +1,336 @@
+"""Whole-generation evaluation: every candidate's K episodes in lockstep, one network pass per step.
+
+:class:`BatchedBackend` keeps the evaluator contract of
+:class:`~ggp_agents.evaluation.SerialBackend` (``name``, ``evaluate(networks, seeds) ->
+EvalResult``, ``close()``) and gives the same fitnesses and step counts, bit for bit. For a
+generation of P networks and K seeds it plays all P * K episodes at once:
+
+1. **Vector phase.** One vector env of P * K sub-envs; sub-env ``r = p * K + k`` plays network
+   ``p`` from ``reset(seed=seeds[k])``. Each step makes one forward pass of a
+   :class:`~ggp_agents.network.NetworkBatch` over all P networks (inputs shaped ``(P, K, n_in)``)
+   and one ``step`` of the vector env. A sub-env whose episode ends is masked from then on: the
+   next step is Gymnasium's next-step autoreset, which it ignores, and it never counts a second
+   episode. When half the rows computed are finished, the batch is cut down to the live ones
+   (:meth:`NetworkBatch.select`), so the network costs what the live episodes need.
+2. **Tail.** A vector env costs about the same per step whether 450 or 5 of its sub-envs are
+   still playing, so when at most ``tail`` episodes are left (a few long survivors) each moves to
+   a single env of its own: reset with its seed, the actions it took replayed (the env is
+   deterministic: the same seed and actions give the same episode; the replayed observation is
+   checked against the vector env's, bit for bit), then played to its end as
+   :func:`~ggp_agents.evaluation.run_episode` does.
+
+Why the fitnesses are exactly the serial ones: the vector env reproduces the single env bit for
+bit (ggp's batched games are tested for parity; see ``ggp_envs.vector``); observations are the
+same float32 values, encoded to float64 as :meth:`SpaceAdapter.encode` does; the batched forward
+pass sums every node in the same order as :meth:`Network.activate` (``ggp_agents.network``); the
+argmax of the same floats is the same action; rewards are added to a float64 running total in
+step order, as ``total += float(reward)``; and a candidate's fitness is ``math.fsum`` of its K
+episode fitnesses over K, as in :func:`~ggp_agents.evaluation.evaluate_candidate`.
+
+**Which envs have a vector form.** Only vector envs that reproduce the single env exactly and seed
+each sub-env on its own: subclasses of ggp's ``GameVectorEnv`` (Flappy Bird, Pong, Snake),
+registered as the id's ``vector_entry_point``, with a Box observation and a Discrete action
+space. Gymnasium's ``CartPoleVectorEnv`` is not one: its ``reset`` takes one seed for all
+sub-envs, so no sub-env can start as ``gym.make("CartPole-v1").reset(seed=s)`` does. Every other
+env runs **on single envs in lockstep**: P * K envs made with ``gym.make`` (kept between
+generations), stepped one after another but only while their episode lasts (a
+``SyncVectorEnv`` would keep stepping the finished ones), with the same batched network pass
+per step and per-row action decoding by the env's :class:`SpaceAdapter`.
+
+>>> from ggp_agents.batched import BatchedBackend                   # doctest: +SKIP
+>>> backend = BatchedBackend(EnvTask("ggp/FlappyBird-v0"))          # doctest: +SKIP
+>>> result = backend.evaluate(networks, seeds=[1, 2, 3])            # doctest: +SKIP
+>>> backend.close()                                                 # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ggp_agents.evaluation import EnvTask, EvalResult, EvaluationError, FitnessKeyError, resolve_env_id
+from ggp_agents.network import Network, stack
+
+__all__ = ["BatchedBackend", "TAIL", "exact_vector_class"]
+
+#: Episodes left at which the vector phase hands the survivors to single envs (see the module
+#: docstring). Low, because the survivors' actions so far are replayed: on Flappy Bird's first
+#: generations, 4 measured faster than 0, 8, 16 or 32.
+TAIL = 4
+
+#: Rows on single envs at or below which each row's own ``Network.activate`` is cheaper than one
+#: batched pass (the same floats either way).
+PER_ROW = 8
+
+
+def exact_vector_class(env_id: str):
+    """The vector env class of ``env_id`` if it reproduces the single env exactly, else None.
+
+    That is ggp's ``GameVectorEnv`` subclasses (parity-tested, one seed per sub-env); see the
+    module docstring for why Gymnasium's own vector envs do not qualify.
+    """
+    spec = resolve_env_id(env_id)
+    entry = spec.vector_entry_point
+    if entry is None:
+        return None
+    from gymnasium.envs.registration import load_env_creator
+
+    from ggp_envs.vector._base import GameVectorEnv
+
+    cls = load_env_creator(entry) if isinstance(entry, str) else entry
+    return cls if isinstance(cls, type) and issubclass(cls, GameVectorEnv) else None
+
+
+def _missing_key(fitness_key: str, keys, where: str) -> FitnessKeyError:
+    # the message of run_episode's
+    return FitnessKeyError(f"fitness_key={fitness_key!r} is not in the final info of {where}: it has {sorted(keys) or 'no keys'}")
+
+
+class _Generation:
+    """One generation's bookkeeping: per-row running totals, steps and episode fitnesses.
+
+    Row ``r = p * K + k`` is network ``p`` on seed ``seeds[k]``.
+    """
+
+    def __init__(self, networks: list[Network], seeds: list[int]):
+        self.networks, self.seeds = networks, seeds
+        self.P, self.K = len(networks), len(seeds)
+        self.N = self.P * self.K
+        self.network_of = np.repeat(np.arange(self.P), self.K)
+        self.seed_of = [seeds[k] for k in np.tile(np.arange(self.K), self.P).tolist()]
+        self.fitness = np.full(self.N, np.nan)  # each episode's fitness, once it has ended
+        self.steps = 0
+
+    def result(self) -> EvalResult:
+        per_episode = self.fitness.reshape(self.P, self.K)
+        # as evaluate_candidate: math.fsum over the K episodes in seed order, divided by K
+        fitnesses = np.array([math.fsum(row) / self.K for row in per_episode.tolist()])
+        return EvalResult(fitnesses, self.steps)
+
+
+class BatchedBackend:
+    """Evaluate a whole generation in lockstep in this process (see the module docstring).
+
+    ``workers`` is accepted for the common backend signature and ignored: the batched backend
+    runs in one process. ``tail`` is the number of episodes left at which the vector phase hands
+    them to single envs (0: never).
+    """
+
+    name = "batched"
+
+    def __init__(self, task: EnvTask, workers: int | None = None, tail: int = TAIL):
+        if isinstance(tail, bool) or not isinstance(tail, (int, np.integer)) or tail < 0:
+            raise ValueError(f"invalid tail={tail!r}: expected an integer >= 0")
+        self.task = task
+        self.tail = int(tail)
+        self.env, self.adapter = task.make()
+        self._where = task.env_id if self.env.spec is None else self.env.spec.id
+        adapter = self.adapter
+        cls = exact_vector_class(task.env_id)
+        if not (isinstance(adapter.observation_space, spaces.Box) and isinstance(adapter.action_space, spaces.Discrete)):
+            cls = None
+        self.vector_class = cls
+        self._vector = None  # the vector env, remade when the generation's size changes
+        self._singles = [self.env]  # single envs for the tail and for envs without a vector form
+
+    @property
+    def vectorized(self) -> bool:
+        """Whether this env is evaluated on its vector form (else on single envs in lockstep)."""
+        return self.vector_class is not None
+
+    # ------------------------------------------------------------------ contract
+    def evaluate(self, networks: list[Network], seeds: list[int]) -> EvalResult:
+        networks, seeds = list(networks), [int(s) for s in seeds]
+        if not networks:
+            return EvalResult(np.empty(0), 0)
+        if not seeds:
+            return EvalResult(np.full(len(networks), np.nan), 0)
+        try:
+            return self._evaluate(networks, seeds)
+        except FitnessKeyError:
+            raise
+        except Exception as first:  # one retry on fresh envs, then report
+            self._remake()
+            try:
+                return self._evaluate(networks, seeds)
+            except FitnessKeyError:
+                raise
+            except Exception as e:
+                raise EvaluationError(
+                    f"evaluating a generation of {len(networks)} candidates on {self.task.env_id} with the batched backend "
+                    f"failed twice: {e!r} (first: {first!r}); backend='serial' evaluates one candidate at a time and "
+                    "names the one that fails"
+                ) from e
+
+    def close(self) -> None:
+        """Close the envs (idempotent)."""
+        envs, self._singles = self._singles, []
+        if self._vector is not None:
+            envs = envs + [self._vector]
+            self._vector = None
+        for env in envs:
+            try:
+                env.close()
+            except Exception:
+                pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # ------------------------------------------------------------------- phases
+    def _evaluate(self, networks: list[Network], seeds: list[int]) -> EvalResult:
+        gen = _Generation(networks, seeds)
+        batch = stack(networks)
+        a = self.adapter
+        if (batch.n_inputs, batch.n_outputs) != (a.n_inputs, a.n_outputs):
+            raise ValueError(
+                f"the networks have {batch.n_inputs} inputs and {batch.n_outputs} outputs; "
+                f"{self.task.env_id} needs {a.n_inputs} and {a.n_outputs}"
+            )
+        if self.vector_class is not None:
+            rows, envs, obs, totals = self._run_vector(gen, batch)
+        else:
+            rows = np.arange(gen.N)
+            envs = self._single_envs(gen.N)
+            obs = [env.reset(seed=gen.seed_of[r])[0] for env, r in zip(envs, rows.tolist())]
+            totals = [0.0] * gen.N
+        self._run_singles(gen, batch, rows.tolist(), envs, obs, totals)
+        return gen.result()
+
+    def _run_vector(self, gen: _Generation, batch):
+        """Play every row on the vector env until at most ``tail`` are left; move those to single envs."""
+        envs = self._vector_env(gen.N)
+        fitness_key, start = self.task.fitness_key, self.adapter._start
+        obs, _ = envs.reset(seed=gen.seed_of)
+        N, n_in = gen.N, self.adapter.n_inputs
+        totals = np.zeros(N)  # running returns; a finished row's is recorded and then ignored
+        alive = np.ones(N, dtype=np.bool_)  # rows whose episode is still on
+        n_live = N
+        net, computed = batch, None  # computed: the rows `net` computes (None: all, as (P, K))
+        n_computed = N
+        n_act = int(self.adapter.action_space.n) + start
+        history = np.empty((64, N), dtype=np.min_scalar_type(max(n_act - 1, 0)))
+        actions = np.full(N, start, dtype=np.int64)  # rows not computed keep a valid action
+        t = 0
+        while n_live > self.tail:
+            x = obs.reshape(N, n_in).astype(np.float64)  # SpaceAdapter.encode, row by row
+            if computed is None:
+                out = net.activate(x.reshape(gen.P, gen.K, n_in)).reshape(N, -1)
+                np.add(out.argmax(axis=1), start, out=actions)
+            else:
+                out = net.activate(x[computed, None, :]).reshape(computed.size, -1)
+                actions[computed] = out.argmax(axis=1) + start
+            if t == history.shape[0]:
+                history = np.concatenate([history, np.empty_like(history)])
+            history[t] = actions
+            t += 1
+            obs, reward, terminated, truncated, info = envs.step(actions)
+            totals += reward  # the same float64 additions as run_episode's for the rows alive
+            gen.steps += n_live
+            ended = alive & (terminated | truncated)
+            if ended.any():
+                ended = np.flatnonzero(ended)
+                if fitness_key is None:
+                    gen.fitness[ended] = totals[ended]
+                else:
+                    mask = info.get("_" + fitness_key)
+                    if fitness_key not in info or mask is None or not np.all(mask[ended]):
+                        raise _missing_key(fitness_key, [k for k in info if not k.startswith("_")], self._where)
+                    gen.fitness[ended] = np.asarray(info[fitness_key], dtype=np.float64)[ended]
+                alive[ended] = False
+                n_live -= ended.size
+                if 0 < n_live <= n_computed // 2:  # compute only the live rows
+                    computed = np.flatnonzero(alive)
+                    net = batch.select(gen.network_of[computed])
+                    n_computed = n_live
+        live = np.flatnonzero(alive)
+        # the tail: each live row continues on a single env, replaying its actions so far
+        singles = self._single_envs(live.size)
+        single_obs = []
+        for env, r in zip(singles, live.tolist()):
+            o, _ = env.reset(seed=gen.seed_of[r])
+            ended = False
+            for a in history[:t, r].tolist():
+                o, _, terminated, truncated, _ = env.step(a)
+                if terminated or truncated:
+                    ended = True
+                    break
+            if ended or not np.array_equal(self.adapter.encode(o), obs[r].astype(np.float64).reshape(-1)):
+                raise EvaluationError(
+                    f"{self.task.env_id}: replaying episode {r} on a single env did not reproduce the vector env "
+                    f"({self.vector_class.__name__} is not exactly the single env); use backend='serial'"
+                )
+            single_obs.append(o)
+        return live, singles, single_obs, totals[live].tolist()
+
+    def _run_singles(self, gen: _Generation, batch, rows: list[int], envs: list, obs: list, totals: list[float]) -> None:
+        """Play ``rows`` to their ends on their single envs ``envs`` from ``obs``, in lockstep.
+
+        With more than :data:`PER_ROW` rows left, one batched network pass per step; with fewer,
+        each row's own :meth:`Network.activate` (the same floats, cheaper for a few rows).
+        """
+        adapter, fitness_key, networks = self.adapter, self.task.fitness_key, gen.networks
+        encode, decode = adapter.encode, adapter.decode
+        net, computed = None, []  # the batch over `computed` rows, remade when half have ended
+        while rows:
+            if len(rows) > PER_ROW:
+                if net is None or len(rows) <= len(computed) // 2:
+                    computed = list(rows)
+                    net = batch.select(gen.network_of[computed])
+                    position = {r: i for i, r in enumerate(computed)}
+                x = np.zeros((len(computed), 1, adapter.n_inputs))
+                for r, o in zip(rows, obs):
+                    x[position[r], 0] = encode(o)
+                out = net.activate(x)[:, 0, :]
+                outputs = [out[position[r]] for r in rows]
+            else:
+                outputs = [networks[gen.network_of[r]].activate(encode(o)) for r, o in zip(rows, obs)]
+            keep_rows, keep_envs, keep_obs, keep_totals = [], [], [], []
+            for r, env, y, total in zip(rows, envs, outputs, totals):
+                o, reward, terminated, truncated, info = env.step(decode(y))
+                total += float(reward)
+                gen.steps += 1
+                if terminated or truncated:
+                    if fitness_key is None:
+                        gen.fitness[r] = total
+                    elif fitness_key not in info:
+                        raise _missing_key(fitness_key, info, self._where)
+                    else:
+                        gen.fitness[r] = float(info[fitness_key])
+                else:
+                    keep_rows.append(r)
+                    keep_envs.append(env)
+                    keep_obs.append(o)
+                    keep_totals.append(total)
+            rows, envs, obs, totals = keep_rows, keep_envs, keep_obs, keep_totals
+
+    # --------------------------------------------------------------------- envs
+    def _vector_env(self, n: int):
+        if self._vector is not None and self._vector.num_envs != n:
+            self._vector.close()
+            self._vector = None
+        if self._vector is None:
+            try:
+                self._vector = gym.make_vec(
+                    self.task.env_id.split(":")[-1], num_envs=n, vectorization_mode="vector_entry_point", **self.task.env_kwargs
+                )
+            except (TypeError, ValueError) as e:
+                raise ValueError(f"cannot make the vector form of {self.task.env_id} with arguments {self.task.env_kwargs!r}: {e}") from None
+        return self._vector
+
+    def _single_envs(self, n: int) -> list:
+        while len(self._singles) < n:
+            self._singles.append(self.task.make()[0])
+        return self._singles[:n]
+
+    def _remake(self) -> None:
+        """Close every env and start again from one fresh single env."""
+        self.close()
+        self.env, self.adapter = self.task.make()
+        self._singles = [self.env]

@@ -1,0 +1,210 @@
+"""The batched backend gives the serial backend's fitnesses and steps, bit for bit.
+
+The invariant rests on two others, tested first: the batched forward pass of a padded
+generation equals each network's own ``activate`` bitwise (whatever the topologies), and
+``np.tanh`` gives the same bits on arrays of any shape on this machine. Populations come from a
+few generations of real evolution, so their topologies (NEAT) and weights differ.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from ggp_agents import train, trainer
+from ggp_agents.backends import make_backend
+from ggp_agents.batched import TAIL, BatchedBackend, exact_vector_class
+from ggp_agents.cne import CNE, CNEConfig
+from ggp_agents.evaluation import EnvTask, FitnessKeyError, SerialBackend
+from ggp_agents.neat import NEAT, NEATConfig
+from ggp_agents.network import Network, stack
+from ggp_agents.trainer import generation_seeds
+
+TIMING = ("evals_per_s", "steps_per_s", "seconds", "elapsed")
+
+
+def evolved_populations(algorithm: str, n_inputs: int, n_outputs: int, generations: int, pop_size: int, seed: int = 0, fitness=None):
+    """The network lists of ``generations`` successive generations of ``algorithm``.
+
+    ``fitness(networks) -> array`` drives the evolution (default: random draws favouring larger
+    networks, so NEAT topologies grow and differ).
+    """
+    rng = np.random.default_rng(seed)
+    if algorithm == "neat":
+        strategy = NEAT(NEATConfig(pop_size=pop_size), n_inputs, n_outputs, seed=seed)
+    else:
+        strategy = CNE(CNEConfig(pop_size=pop_size, hidden_sizes=(5, 3)), n_inputs, n_outputs, seed=seed)
+    for _ in range(generations):
+        networks = [strategy.network(c) for c in strategy.ask()]
+        yield networks
+        f = fitness(networks) if fitness is not None else rng.normal(size=len(networks)) + [n.n_connections for n in networks]
+        strategy.tell(f)
+
+
+# --------------------------------------------------------------- forward passes
+@pytest.mark.parametrize("algorithm", ["neat", "cne"])
+def test_batched_forward_pass_equals_each_networks_activate_bitwise(algorithm):
+    rng = np.random.default_rng(1)
+    *_, networks = evolved_populations(algorithm, 6, 3, generations=12, pop_size=40)
+    if algorithm == "neat":  # padding differs from network to network
+        assert len({tuple(w.shape for w in n.weights) for n in networks}) >= 3
+    X = rng.normal(size=(len(networks), 9, 6)) * 4
+    batch = stack(networks)
+    out = batch.activate(X)
+    for p, net in enumerate(networks):
+        one_at_a_time = np.stack([net.activate(x) for x in X[p]])
+        np.testing.assert_array_equal(out[p], one_at_a_time)
+        np.testing.assert_array_equal(net.activate_batch(X[p]), one_at_a_time)
+    # a selection of networks (with repeats), one input each, as the batched backend uses it
+    index = rng.integers(len(networks), size=25)
+    picked = batch.select(index).activate(X[index, :1])
+    for r, p in enumerate(index):
+        np.testing.assert_array_equal(picked[r, 0], networks[p].activate(X[p, 0]))
+
+
+def test_forward_passes_agree_on_zero_weights_and_negative_zero_biases():
+    # -0.0 biases, zero weights and identity activations: where a sum's sign of zero could differ
+    w0 = np.array([[0.0, 1.5], [0.0, -2.0]])
+    w1 = np.array([[0.0], [0.0], [0.0], [-0.0]])
+    net = Network(2, 1, (w0, w1), (np.array([-0.0, -0.0]), np.array([-0.0])), "identity", "identity")
+    other = Network(2, 1, (np.array([[3.0], [1.0]]),), (np.array([0.25]),), "identity", "identity")
+    X = np.array([[0.0, 0.0], [-1.0, 2.0], [4.0, 3.0]])
+    single = np.stack([net.activate(x) for x in X])
+    assert not np.signbit(single).any()  # the sum starts at +0.0 and stays there
+    batched = stack([other, net]).activate(np.stack([X, X]))
+    assert batched[1].tobytes() == single.tobytes() == net.activate_batch(X).tobytes()
+
+
+def test_np_tanh_gives_the_same_bits_on_arrays_of_any_shape():
+    # The forward passes apply activations to arrays of different shapes; np.tanh must not
+    # depend on the shape (its SIMD loops do not), although it is not math.tanh.
+    x = np.random.default_rng(0).normal(size=4096) * 3
+    whole = np.tanh(x)
+    np.testing.assert_array_equal(np.concatenate([np.tanh(x[i : i + 3]) for i in range(0, x.size, 3)]), whole)
+    np.testing.assert_array_equal(np.array([np.tanh(x[i : i + 1])[0] for i in range(x.size)]), whole)
+    np.testing.assert_array_equal(np.tanh(x.reshape(64, 16, 4).transpose(2, 0, 1)).transpose(1, 2, 0).ravel(), whole)
+
+
+def test_select_rejects_indices_out_of_range():
+    batch = stack([Network(1, 1, (np.ones((1, 1)),), (np.zeros(1),))])
+    with pytest.raises(ValueError, match="indices must be in 0..0"):
+        batch.select([1])
+
+
+# --------------------------------------------------------------- whole generations
+ENVS = {
+    "ggp/FlappyBird-v0": {},
+    "ggp/Pong-v0": {"target_score": 1},
+    "ggp/Snake-v0": {"grid_size": 8},
+    "CartPole-v1": {"max_episode_steps": 200},
+}
+
+
+def assert_same_evaluations(task: EnvTask, algorithm: str, generations: int = 4, pop_size: int = 30, episodes: int = 2, **backend):
+    serial, batched = SerialBackend(task), BatchedBackend(task, **backend)
+    a = serial.adapter
+    try:
+        results = {}
+        for g, networks in enumerate(evolved_populations(algorithm, a.n_inputs, a.n_outputs, generations, pop_size,
+                                                         fitness=lambda nets: results["serial"].fitnesses)):
+            seeds = generation_seeds(7, g, episodes)
+            results = {"serial": serial.evaluate(networks, seeds), "batched": batched.evaluate(networks, seeds)}
+            expected, got = results["serial"], results["batched"]
+            assert got.fitnesses.tobytes() == expected.fitnesses.tobytes(), f"generation {g}"
+            assert got.steps == expected.steps, f"generation {g}"
+    finally:
+        serial.close()
+        batched.close()
+    return batched
+
+
+@pytest.mark.parametrize("algorithm", ["neat", "cne"])
+@pytest.mark.parametrize("env_id", list(ENVS))
+def test_batched_and_serial_backends_give_identical_fitnesses_and_steps(env_id, algorithm):
+    backend = assert_same_evaluations(EnvTask(env_id, ENVS[env_id]), algorithm)
+    assert backend.vectorized == env_id.startswith("ggp/")
+
+
+@pytest.mark.parametrize("tail", [0, 5, 10**6], ids=["vector-only", "short-tail", "single-envs-only"])
+def test_every_tail_gives_the_serial_fitnesses(tail):
+    assert_same_evaluations(EnvTask("ggp/FlappyBird-v0"), "neat", generations=4, tail=tail)
+
+
+def test_fitness_key_on_a_vector_env_gives_the_serial_fitnesses():
+    assert_same_evaluations(EnvTask("ggp/Snake-v0", {"grid_size": 8}, fitness_key="score"), "neat")
+
+
+@pytest.mark.parametrize("env_id", ["ggp/FlappyBird-v0", "CartPole-v1"])
+def test_a_missing_fitness_key_is_the_serial_backends_error(env_id):
+    task = EnvTask(env_id, fitness_key="nope")
+    networks = next(evolved_populations("neat", *_sizes(task), generations=1, pop_size=20))
+    errors = []
+    for backend in (SerialBackend(task), BatchedBackend(task)):
+        with pytest.raises(FitnessKeyError) as info:
+            backend.evaluate(networks, [1, 2])
+        errors.append(str(info.value))
+        backend.close()
+    assert errors[0] == errors[1]
+    assert "fitness_key='nope'" in errors[1]
+
+
+def _sizes(task: EnvTask) -> tuple[int, int]:
+    env, adapter = task.make()
+    env.close()
+    return adapter.n_inputs, adapter.n_outputs
+
+
+def test_empty_generations_and_empty_seed_lists_are_the_serial_results():
+    task = EnvTask("ggp/FlappyBird-v0")
+    networks = next(evolved_populations("neat", *_sizes(task), generations=1, pop_size=20))
+    with BatchedBackend(task) as backend:
+        assert backend.evaluate([], [1, 2]).fitnesses.shape == (0,)
+        result = backend.evaluate(networks, [])
+        assert np.isnan(result.fitnesses).all() and result.fitnesses.shape == (20,) and result.steps == 0
+
+
+def test_networks_of_the_wrong_size_are_a_clear_error():
+    task = EnvTask("ggp/FlappyBird-v0")
+    net = Network(3, 2, (np.zeros((3, 2)),), (np.zeros(2),))
+    with BatchedBackend(task) as backend, pytest.raises(Exception, match="3 inputs and 2 outputs; ggp/FlappyBird-v0 needs 8 and 2"):
+        backend.evaluate([net], [1])
+
+
+def test_only_exact_vector_forms_are_used():
+    from ggp_envs.vector import FlappyBirdVectorEnv
+
+    assert exact_vector_class("ggp/FlappyBird-v0") is FlappyBirdVectorEnv
+    # CartPoleVectorEnv seeds all sub-envs from one seed, so it cannot replay gym.make's episodes
+    assert exact_vector_class("CartPole-v1") is None
+    assert exact_vector_class("ggp/Platformer-v0") is None
+
+
+def test_make_backend_builds_the_batched_backend():
+    backend = make_backend("batched", EnvTask("CartPole-v1"))
+    assert isinstance(backend, BatchedBackend) and backend.name == "batched" and backend.tail == TAIL
+    backend.close()
+    with pytest.raises(ValueError, match="invalid tail=-1"):
+        BatchedBackend(EnvTask("CartPole-v1"), tail=-1)
+
+
+# --------------------------------------------------------------- training runs
+def _run(tmp_path, monkeypatch, name: str):
+    if name == "batched":
+        # TrainConfig does not list "batched" yet; the trainer's backend factory is replaced instead
+        monkeypatch.setattr(trainer, "_make_backend", lambda task, cfg: BatchedBackend(task))
+    out = tmp_path / name
+    train("ggp/FlappyBird-v0", "neat", pop_size=20, generations=3, episodes=2, heldout_episodes=2, out=out)
+    monkeypatch.undo()
+    rows = [json.loads(line) for line in (out / "log.jsonl").read_text(encoding="utf-8").splitlines()]
+    champion = json.loads((out / "champion.json").read_text(encoding="utf-8"))
+    return json.dumps([{k: v for k, v in row.items() if k not in TIMING} for row in rows]), champion
+
+
+def test_training_on_the_batched_backend_writes_the_serial_log_and_champion(tmp_path, monkeypatch):
+    serial_log, serial_champion = _run(tmp_path, monkeypatch, "serial")
+    batched_log, batched_champion = _run(tmp_path, monkeypatch, "batched")
+    assert len(json.loads(batched_log)) == 3
+    assert batched_log == serial_log
+    assert batched_champion == serial_champion
