@@ -2,7 +2,8 @@
 
 Every backend keeps :class:`~ggp_agents.evaluation.SerialBackend`'s contract:
 
-- ``name``: ``"serial"``, ``"process"`` or ``"ray"``;
+- ``name``: ``"serial"``, ``"process"``, ``"ray"`` or ``"batched"`` (a whole generation in lockstep
+  on one vector env, in this process: :mod:`ggp_agents.batched`);
 - ``evaluate(networks, seeds) -> EvalResult``: a fitness per network, in the order given, each
   the :func:`~ggp_agents.evaluation.evaluate_candidate` of that network on the ``seeds``, so
   the fitnesses are bit-identical whichever backend and however many workers;
@@ -55,7 +56,8 @@ from ggp_agents.network import Network
 
 __all__ = ["BACKENDS", "ProcessBackend", "RayBackend", "make_backend"]
 
-#: Backend names accepted by :func:`make_backend` (and ``ggp train --backend``).
+#: Backend names accepted by :func:`make_backend` (and ``ggp train --backend``); ``"batched"``
+#: (:mod:`ggp_agents.batched`) is accepted too, until the trainer lists it.
 BACKENDS = ("serial", "process", "ray")
 
 #: Chunks per worker a generation is cut into: enough to balance uneven episodes, few enough
@@ -85,8 +87,8 @@ def make_backend(name: str, task: EnvTask, workers: int | None = None, address: 
     ``workers`` is the number of worker processes or Ray actors (None: every CPU); ``address``
     is the Ray cluster to connect to (``"auto"``, ``"HOST:PORT"``; None: a local instance).
     """
-    if name not in BACKENDS:
-        raise ValueError(f"unknown backend {name!r}: expected one of {', '.join(BACKENDS)}")
+    if name not in BACKENDS + ("batched",):
+        raise ValueError(f"unknown backend {name!r}: expected one of {', '.join(BACKENDS + ('batched',))}")
     workers = _check_workers(workers)
     if address is not None and name != "ray":
         raise ValueError(f"address={address!r} is for the ray backend only, not {name!r}")
@@ -94,6 +96,10 @@ def make_backend(name: str, task: EnvTask, workers: int | None = None, address: 
         return SerialBackend(task)
     if name == "process":
         return ProcessBackend(task, workers)
+    if name == "batched":
+        from ggp_agents.batched import BatchedBackend
+
+        return BatchedBackend(task, workers)
     return RayBackend(task, workers, address)
 
 
