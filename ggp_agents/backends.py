@@ -56,9 +56,8 @@ from ggp_agents.network import Network
 
 __all__ = ["BACKENDS", "ProcessBackend", "RayBackend", "make_backend"]
 
-#: Backend names accepted by :func:`make_backend` (and ``ggp train --backend``); ``"batched"``
-#: (:mod:`ggp_agents.batched`) is accepted too, until the trainer lists it.
-BACKENDS = ("serial", "process", "ray")
+#: Backend names accepted by :func:`make_backend` (``ggp train --backend`` also takes ``auto``).
+BACKENDS = ("serial", "process", "ray", "batched")
 
 #: Chunks per worker a generation is cut into: enough to balance uneven episodes, few enough
 #: to keep the messages per generation low.
@@ -87,8 +86,8 @@ def make_backend(name: str, task: EnvTask, workers: int | None = None, address: 
     ``workers`` is the number of worker processes or Ray actors (None: every CPU); ``address``
     is the Ray cluster to connect to (``"auto"``, ``"HOST:PORT"``; None: a local instance).
     """
-    if name not in BACKENDS + ("batched",):
-        raise ValueError(f"unknown backend {name!r}: expected one of {', '.join(BACKENDS + ('batched',))}")
+    if name not in BACKENDS:
+        raise ValueError(f"unknown backend {name!r}: expected one of {', '.join(BACKENDS)}")
     workers = _check_workers(workers)
     if address is not None and name != "ray":
         raise ValueError(f"address={address!r} is for the ray backend only, not {name!r}")

@@ -221,10 +221,12 @@ _FLAGS = {
 def cmd_train(args) -> int:
     from ggp_agents import train
     from ggp_agents.evaluation import resolve_env_id
+    from ggp_agents.selfplay import is_two_player
 
     try:
         env_kwargs = parse_env_args(args.env_arg)
-        resolve_env_id(args.env_id)
+        if not is_two_player(args.env_id):  # two-player ids live in PettingZoo's registry
+            resolve_env_id(args.env_id)
     except ValueError as e:
         raise UsageError(str(e)) from None
     settings = _checked_settings(args, _FLAGS)

@@ -74,7 +74,14 @@ def resolve_env_id(env_id: str) -> gym.envs.registration.EnvSpec:
 
 
 def make_env(env_id: str, env_kwargs: dict | None = None, render_mode: str | None = None) -> gym.Env:
-    """``gym.make`` with our errors: unknown ids get suggestions, bad kwargs name the env."""
+    """``gym.make`` with our errors: unknown ids get suggestions, bad kwargs name the env.
+
+    A two-player id (``ggp/pong_v0``) gives the game against the built-in computer paddle.
+    """
+    from ggp_agents.selfplay import is_two_player, make_versus_computer
+
+    if is_two_player(env_id):
+        return make_versus_computer(env_id, env_kwargs, render_mode)
     spec = resolve_env_id(env_id)
     kwargs = dict(env_kwargs or {})
     if render_mode is not None:

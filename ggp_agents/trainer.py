@@ -60,7 +60,7 @@ def _algorithms():
 
 #: Algorithm names accepted by :func:`train`.
 ALGORITHMS = ("neat", "cne")
-BACKENDS = ("serial", "process", "ray")
+BACKENDS = ("auto", "serial", "process", "ray", "batched")
 
 
 @dataclass(frozen=True)
@@ -74,7 +74,9 @@ class TrainConfig(Config):
     fitness_threshold: float | None = option(None, "stop when a generation's best reaches this (None: the env's reward_threshold)")
     fitness_key: str | None = option(None, "use info[key] at the end of an episode as its fitness instead of the return")
     time_limit: float | None = option(None, "stop after this many seconds of training (None: no limit)", low=0.0, low_open=True)
-    backend: str = option("serial", "where candidates are evaluated", choices=BACKENDS)
+    backend: str = option(
+        "auto", "where candidates are evaluated ('auto': batched where the env has an exact vector form, else serial)", choices=BACKENDS
+    )
     workers: int | None = option(None, "worker processes or actors for process and ray (None: every CPU)", low=1)
     address: str | None = option(None, "Ray cluster address for the ray backend ('auto', 'HOST:PORT'; None: a local instance)")
     heldout_episodes: int = option(20, "episodes on fresh seeds to evaluate the champion at the end", low=0)
@@ -122,11 +124,22 @@ def heldout_seeds(seed: int, k: int) -> list[int]:
 
 
 def _make_backend(task: EnvTask, cfg: TrainConfig):
-    if cfg.backend == "serial":
+    from ggp_agents.selfplay import SelfPlayBackend, SelfPlayTask
+
+    if isinstance(task, SelfPlayTask):  # a two-player env: matches against a hall of fame and the computer
+        if cfg.backend not in ("auto", "serial"):
+            raise ValueError(f"self-play ({task.env_id}) evaluates serially: use backend='serial', not {cfg.backend!r}")
+        return SelfPlayBackend(task, workers=cfg.workers)
+    name = cfg.backend
+    if name == "auto":
+        from ggp_agents.batched import exact_vector_class
+
+        name = "batched" if exact_vector_class(task.env_id) is not None else "serial"
+    if name == "serial":
         return SerialBackend(task)
     from ggp_agents.backends import make_backend
 
-    return make_backend(cfg.backend, task, workers=cfg.workers, address=cfg.address)
+    return make_backend(name, task, workers=cfg.workers, address=cfg.address)
 
 
 def algorithm_config(algorithm: str, config=None, pop_size: int | None = None):
@@ -161,19 +174,27 @@ class _Run:
     def __init__(self, run_dir: Path, env_id: str, env_kwargs: dict, cfg: TrainConfig, algo_cfg, progress: bool):
         self.run_dir, self.env_id, self.env_kwargs, self.cfg, self.algo_cfg = run_dir, env_id, env_kwargs, cfg, algo_cfg
         self.progress = progress
-        spec = resolve_env_id(env_id)
+        from ggp_agents import selfplay
+
+        two_player = selfplay.is_two_player(env_id)  # a PettingZoo id: self-play, no Gymnasium spec
+        spec = None if two_player else resolve_env_id(env_id)
         self.spec_id = env_id
-        probe = make_env(env_id, env_kwargs)
-        self.adapter = SpaceAdapter(probe.observation_space, probe.action_space, algo_cfg.output_activation)
-        probe.close()
-        self.threshold = cfg.fitness_threshold if cfg.fitness_threshold is not None else spec.reward_threshold
+        if two_player:
+            spaces = selfplay.agent_spaces(env_id, env_kwargs)  # one agent's; both paddles share them
+        else:
+            probe = make_env(env_id, env_kwargs)
+            spaces = probe.observation_space, probe.action_space
+            probe.close()
+        self.adapter = SpaceAdapter(*spaces, algo_cfg.output_activation)
+        reward_threshold = None if spec is None else spec.reward_threshold
+        self.threshold = cfg.fitness_threshold if cfg.fitness_threshold is not None else reward_threshold
         if cfg.generations is None and cfg.time_limit is None and self.threshold is None:
             raise ValueError(
                 f"{env_id} has no reward_threshold, so the run needs a stop: set generations, time_limit or fitness_threshold"
             )
         strategy_cls = _algorithms()[cfg.algorithm][0]
         self.strategy = strategy_cls(algo_cfg, self.adapter.n_inputs, self.adapter.n_outputs, seed=cfg.seed)
-        self.task = EnvTask(env_id, dict(env_kwargs), cfg.fitness_key, algo_cfg.output_activation)
+        self.task = (selfplay.SelfPlayTask if two_player else EnvTask)(env_id, dict(env_kwargs), cfg.fitness_key, algo_cfg.output_activation)
         self.evaluations = 0
         self.env_steps = 0
         self.elapsed = 0.0

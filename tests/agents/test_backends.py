@@ -262,9 +262,9 @@ def test_process_workers_ignore_ctrl_c_which_is_for_the_main_process(backend_for
 
 # ------------------------------------------------------------------ construction
 def test_make_backend_rejects_an_unknown_name_listing_the_choices():
-    with pytest.raises(ValueError, match="unknown backend 'threads': expected one of serial, process, ray"):
+    with pytest.raises(ValueError, match="unknown backend 'threads': expected one of serial, process, ray, batched"):
         make_backend("threads", EnvTask("CartPole-v1"))
-    assert BACKENDS == ("serial", "process", "ray")
+    assert BACKENDS == ("serial", "process", "ray", "batched")
 
 
 @pytest.mark.parametrize("workers", [0, -2, 1.5, True, "2"])

@@ -190,21 +190,28 @@ def test_make_backend_builds_the_batched_backend():
 
 
 # --------------------------------------------------------------- training runs
-def _run(tmp_path, monkeypatch, name: str):
-    if name == "batched":
-        # TrainConfig does not list "batched" yet; the trainer's backend factory is replaced instead
-        monkeypatch.setattr(trainer, "_make_backend", lambda task, cfg: BatchedBackend(task))
+def _run(tmp_path, name: str):
     out = tmp_path / name
-    train("ggp/FlappyBird-v0", "neat", pop_size=20, generations=3, episodes=2, heldout_episodes=2, out=out)
-    monkeypatch.undo()
+    train("ggp/FlappyBird-v0", "neat", pop_size=20, generations=3, episodes=2, heldout_episodes=2, out=out, backend=name)
     rows = [json.loads(line) for line in (out / "log.jsonl").read_text(encoding="utf-8").splitlines()]
     champion = json.loads((out / "champion.json").read_text(encoding="utf-8"))
     return json.dumps([{k: v for k, v in row.items() if k not in TIMING} for row in rows]), champion
 
 
-def test_training_on_the_batched_backend_writes_the_serial_log_and_champion(tmp_path, monkeypatch):
-    serial_log, serial_champion = _run(tmp_path, monkeypatch, "serial")
-    batched_log, batched_champion = _run(tmp_path, monkeypatch, "batched")
+def test_training_on_the_batched_backend_writes_the_serial_log_and_champion(tmp_path):
+    serial_log, serial_champion = _run(tmp_path, "serial")
+    batched_log, batched_champion = _run(tmp_path, "batched")
     assert len(json.loads(batched_log)) == 3
     assert batched_log == serial_log
     assert batched_champion == serial_champion
+
+
+def test_auto_backend_is_batched_where_an_exact_vector_form_exists_else_serial():
+    from ggp_agents.evaluation import EnvTask
+
+    cfg = trainer.TrainConfig()
+    assert cfg.backend == "auto"
+    flappy, cartpole = trainer._make_backend(EnvTask("ggp/FlappyBird-v0"), cfg), trainer._make_backend(EnvTask("CartPole-v1"), cfg)
+    assert isinstance(flappy, BatchedBackend) and cartpole.name == "serial"
+    flappy.close()
+    cartpole.close()
