@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ggp_agents import __version__
-from ggp_agents.config import atomic_write_text
+from ggp_agents.config import atomic_write_text, read_json_object
 from ggp_agents.evaluation import evaluate_candidate, make_env
 from ggp_agents.network import Network
 from ggp_agents.spaces import SpaceAdapter
@@ -102,21 +102,7 @@ def load_champion(path: str | os.PathLike) -> Champion:
     path = Path(path)
     if path.is_dir():
         path = path / "champion.json"
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise FileNotFoundError(f"champion file not found: {path}") from None
-    except UnicodeDecodeError as e:
-        raise ValueError(f"{path} is not a valid champion file (not UTF-8 text: {e})") from None
-    try:
-        data = json.loads(text)
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise ValueError(f"{path} is not a valid champion file (corrupt or truncated JSON: {e})") from None
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
-        found = data.get("format") if isinstance(data, dict) else type(data).__name__
-        raise ValueError(f"{path} is not a ggp champion file: expected format {FORMAT!r}, found {found!r}")
-    if data.get("format_version") != FORMAT_VERSION:
-        raise ValueError(f"{path} has format_version {data.get('format_version')!r}; this ggp reads version {FORMAT_VERSION}")
+    data = read_json_object(path, "champion file", FORMAT, FORMAT_VERSION)
     missing = [k for k in _REQUIRED if k not in data]
     if missing:
         raise ValueError(f"{path} is missing field(s) {', '.join(missing)}")

@@ -22,7 +22,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Config", "option", "atomic_write_text"]
+__all__ = ["Config", "option", "atomic_write_text", "read_json_object"]
 
 
 def option(default, doc: str, *, low=None, high=None, choices=None, low_open: bool = False):
@@ -51,6 +51,34 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def read_json_object(path: str | os.PathLike, what: str, fmt: str | None = None, version: int | None = None) -> dict:
+    """A JSON object read from ``path``; every way it can be wrong is an error that names the file.
+
+    Missing (FileNotFoundError), not UTF-8, corrupt or truncated JSON, not an object, or, when
+    ``fmt``/``version`` are given, another ``"format"`` or ``"format_version"`` (ValueError).
+    ``what`` names the file in messages (``"champion file"``, ``"run config"``).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{what} not found: {path}") from None
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path} is not a valid {what} (not UTF-8 text: {e})") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path} is not a valid {what} (corrupt or truncated JSON: {e})") from None
+    if fmt is not None and (not isinstance(data, dict) or data.get("format") != fmt):
+        found = data.get("format") if isinstance(data, dict) else type(data).__name__
+        raise ValueError(f"{path} is not a ggp {what}: expected format {fmt!r}, found {found!r}")
+    if not isinstance(data, dict):
+        raise ValueError(f"{path} is not a valid {what}: expected a JSON object, found {type(data).__name__}")
+    if version is not None and data.get("format_version") != version:
+        raise ValueError(f"{path} has format_version {data.get('format_version')!r}; this ggp reads version {version}")
+    return data
 
 
 def _type_name(annotation) -> str:

@@ -262,7 +262,7 @@ class NetworkBatch:
 
     def _prepare(self) -> None:
         """Derived arrays: the number of networks, bias starts and the non-zero columns, feature-major."""
-        self.P = P = self.weights[0].shape[0]
+        self.P = self.weights[0].shape[0]
         self._starts = [w.shape[1] for w in self.weights]
         # Feature-major layout: a row per (network, input) pair on the last axis, so every
         # operation runs along one long contiguous axis. -0.0 biases become +0.0 (module docstring).

@@ -40,7 +40,7 @@ import numpy as np
 
 from ggp_agents import __version__
 from ggp_agents.champion import save_champion
-from ggp_agents.config import Config, atomic_write_text, option
+from ggp_agents.config import Config, atomic_write_text, option, read_json_object
 from ggp_agents.evaluation import EnvTask, SerialBackend, evaluate_candidate, make_env, resolve_env_id
 from ggp_agents.spaces import SpaceAdapter
 
@@ -466,20 +466,6 @@ def train(
     return run.loop()
 
 
-def _read_json(path: Path, what: str, fmt: str) -> dict:
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise FileNotFoundError(f"{what} not found: {path}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise ValueError(f"{path} is not a valid {what} (corrupt or truncated JSON: {e})") from None
-    if not isinstance(data, dict) or data.get("format") != fmt:
-        raise ValueError(f"{path} is not a {what}: expected format {fmt!r}, found {data.get('format') if isinstance(data, dict) else type(data).__name__!r}")
-    if data.get("format_version") != FORMAT_VERSION:
-        raise ValueError(f"{path} has format_version {data.get('format_version')!r}; this ggp reads version {FORMAT_VERSION}")
-    return data
-
-
 def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> TrainResult:
     """Continue a run from its last checkpoint; the result equals an uninterrupted run's.
 
@@ -489,7 +475,7 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> T
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise FileNotFoundError(f"run directory not found: {run_dir}")
-    meta = _read_json(run_dir / "config.json", "ggp run config", RUN_FORMAT)
+    meta = read_json_object(run_dir / "config.json", "run config", RUN_FORMAT, FORMAT_VERSION)
     allowed = {"generations", "time_limit", "fitness_threshold"}
     bad = sorted(set(overrides) - allowed)
     if bad:
@@ -502,7 +488,7 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> T
     run = _Run(run_dir, meta["env_id"], meta["env_kwargs"], cfg, algo_cfg, progress)
     if "fitness_threshold" not in overrides:
         run.threshold = meta.get("fitness_threshold", run.threshold)
-    run.restore(_read_json(checkpoints[-1], "ggp checkpoint", CHECKPOINT_FORMAT))
+    run.restore(read_json_object(checkpoints[-1], "checkpoint", CHECKPOINT_FORMAT, FORMAT_VERSION))
     if overrides:
         run.write_config()
     return run.loop()

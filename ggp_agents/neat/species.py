@@ -22,7 +22,7 @@ from operator import itemgetter
 
 import numpy as np
 
-from ggp_agents.neat.genome import Genome, distance
+from ggp_agents.neat.genome import Genome
 
 __all__ = ["Species", "speciate", "update_stagnation", "allot_offspring", "sharing_fitness"]
 

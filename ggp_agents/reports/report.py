@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from ggp_agents.champion import Champion, load_champion
-from ggp_agents.config import atomic_write_text
+from ggp_agents.config import atomic_write_text, read_json_object
 from ggp_agents.evaluation import evaluate_candidate
 from ggp_agents.reports._optional import require
 from ggp_agents.reports.drawing import draw_network, network_graph
@@ -64,18 +64,6 @@ class Run:
     @property
     def algorithm(self) -> str:
         return self.config["train"]["algorithm"]
-
-
-def _read_json_file(path: Path, what: str) -> dict:
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise FileNotFoundError(f"{what} not found: {path}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise ValueError(f"{path} is not a valid {what} (corrupt or truncated JSON: {e})") from None
-    if not isinstance(data, dict):
-        raise ValueError(f"{path} is not a valid {what}: expected a JSON object, found {type(data).__name__}")
-    return data
 
 
 def _read_log(path: Path) -> list[dict]:
@@ -109,7 +97,7 @@ def load_run(run_dir: str | os.PathLike) -> Run:
         raise FileNotFoundError(f"run directory not found: {path}")
     if not path.is_dir():
         raise ValueError(f"{path} is not a run directory (it is a file); give the folder that holds config.json")
-    config = _read_json_file(path / "config.json", "ggp run config")
+    config = read_json_object(path / "config.json", "run config")
     if config.get("format") != RUN_FORMAT:
         raise ValueError(f"{path / 'config.json'} is not a ggp run config: expected format {RUN_FORMAT!r}, found {config.get('format')!r}")
     if config.get("format_version") != RUN_FORMAT_VERSION:
@@ -118,7 +106,7 @@ def load_run(run_dir: str | os.PathLike) -> Run:
         if key not in config:
             raise ValueError(f"{path / 'config.json'} lacks the field {key!r}: corrupt run config")
     log = _read_log(path / "log.jsonl")
-    summary = _read_json_file(path / "summary.json", "run summary") if (path / "summary.json").exists() else None
+    summary = read_json_object(path / "summary.json", "run summary") if (path / "summary.json").exists() else None
     champion = load_champion(path / "champion.json") if (path / "champion.json").exists() else None
     return Run(path, config, log, summary, champion)
 
