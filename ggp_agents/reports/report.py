@@ -284,6 +284,23 @@ def plot_network_size(rows: list[dict], path: Path) -> Path:
     return _save(fig, path)
 
 
+def plot_win_rates(rows: list[dict], path: Path) -> Path:
+    """Self-play: the generation's best against the computer paddle and the hall of fame."""
+    g = _column(rows, "generation")
+    fig = _figure(7.0, 3.4)
+    ax = fig.subplots()
+    for key, label, color in (("win_rate_computer", "vs computer paddle", "#e6550d"),
+                              ("win_rate_hall_of_fame", "vs hall of fame", "#3182bd")):
+        ys = [np.nan if r.get(key) is None else float(r[key]) for r in rows]
+        ax.plot(g, ys, label=label, color=color, marker=".")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_ylabel("win rate")
+    ax.set_title("Win rate of each generation's best")
+    ax.legend(loc="lower right", fontsize=8)
+    _generation_axis(ax)
+    return _save(fig, path)
+
+
 # ------------------------------------------------------------------------------ documents
 @dataclass
 class _Section:
@@ -372,6 +389,10 @@ def write_report(
         stacked = species_sizes(run.log) is not None
         sections.append(_Section("Species", plot_species(run.log, files / "species.png"),
                                  "Genomes per species, stacked." if stacked else "Number of species (the log has no per-species sizes)."))
+    if any(r.get("win_rate_computer") is not None for r in run.log):
+        sections.append(_Section("Win rates", plot_win_rates(run.log, files / "win_rates.png"),
+                                 "Self-play: the win rate of each generation's best over fixed matches against the "
+                                 "built-in computer paddle and against the hall of fame of earlier champions."))
     if run.algorithm == "neat":
         sections.append(_Section("Network size", plot_network_size(run.log, files / "network_size.png"),
                                  "Population mean of hidden nodes and connections of the compiled networks (nodes and genes that cannot reach an output are not counted)."))

@@ -271,3 +271,16 @@ def test_record_match_writes_champion_against_computer_and_against_itself(refere
     with pytest.raises(ValueError, match="unknown video format"):
         record_match(champion, tmp_path / "x.avi")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["computer.gif", "mirror.mp4"]
+
+
+def test_report_of_a_selfplay_run_plots_the_win_rates(reference, tmp_path):
+    import shutil
+
+    from ggp_agents.reports import write_report
+
+    run_dir = tmp_path / "copy"
+    shutil.copytree(reference, run_dir)
+    html, md = write_report(run_dir, video=False)
+    text = md.read_text(encoding="utf-8")
+    assert "## Win rates" in text and "report_files/win_rates.png" in text
+    assert (run_dir / "report_files" / "win_rates.png").stat().st_size > 0
