@@ -590,10 +590,10 @@ def record_match(
     import pettingzoo
 
     from ggp_agents.champion import Champion, load_champion
-    from ggp_agents.reports.record import Overlay, _GifWriter, _Mp4Writer, _render_fps, as_rgb_frame, check_format
+    from ggp_agents.reports.record import Overlay, as_rgb_frame, check_format, env_render_fps, video_writer
 
     out = Path(out)
-    suffix = check_format(out)
+    check_format(out)  # before any work: an unknown suffix is an error at once
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"invalid seed={seed!r}: expected an integer >= 0")
     if max_cycles is not None and (isinstance(max_cycles, bool) or not isinstance(max_cycles, (int, np.integer)) or max_cycles < 1):
@@ -620,47 +620,32 @@ def record_match(
                 raise ValueError(f"{other.path} was trained on other spaces than {champion.path}; they cannot play each other")
         env = pettingzoo.make("parallel", env_id, render_mode="rgb_array", **kwargs)
         title = "champion vs champion"
-    fps = float(fps) if fps is not None else _render_fps(env)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.stem}.{os.getpid()}.tmp{suffix}")
-    writer = None
+    fps = float(fps) if fps is not None else env_render_fps(env)
     try:
-        writer = (_Mp4Writer if suffix == ".mp4" else _GifWriter)(tmp, fps)
-        overlay = None
-        if opponent == COMPUTER:
-            obs, info = env.reset(seed=int(seed))
-            score = lambda: f"{info['score']} : {info['opponent_score']}"  # noqa: E731
-        else:
-            observations, infos = env.reset(seed=int(seed))
-            score = lambda: f"{infos['paddle_0']['score']} : {infos['paddle_1']['score']}"  # noqa: E731
-        steps, done = 0, False
-        while True:
-            frame = as_rgb_frame(env.render())
-            overlay = overlay or Overlay(frame.shape[0])
-            writer.append(overlay.draw(frame, f"{title}   {score()}"))
-            if done or steps == max_cycles:
-                break
+        with video_writer(out, fps) as writer:
+            overlay = None
             if opponent == COMPUTER:
-                obs, _, terminated, truncated, info = env.step(champion.act(adapter, obs))
-                done = terminated or truncated
+                obs, info = env.reset(seed=int(seed))
+                score = lambda: f"{info['score']} : {info['opponent_score']}"  # noqa: E731
             else:
-                actions = {"paddle_0": champion.act(adapter, observations["paddle_0"]),
-                           "paddle_1": other.act(adapter, observations["paddle_1"])}
-                observations, _, terminations, truncations, infos = env.step(actions)
-                done = any(terminations.values()) or any(truncations.values())
-            steps += 1
-        writer.close()
-        writer = None
-        os.replace(tmp, out)
-    except BaseException:
-        if writer is not None:
-            try:
-                writer.close()
-            except Exception:  # the original error matters more
-                pass
-        if tmp.exists():
-            tmp.unlink()
-        raise
+                observations, infos = env.reset(seed=int(seed))
+                score = lambda: f"{infos['paddle_0']['score']} : {infos['paddle_1']['score']}"  # noqa: E731
+            steps, done = 0, False
+            while True:
+                frame = as_rgb_frame(env.render())
+                overlay = overlay or Overlay(frame.shape[0])
+                writer.append(overlay.draw(frame, f"{title}   {score()}"))
+                if done or steps == max_cycles:
+                    break
+                if opponent == COMPUTER:
+                    obs, _, terminated, truncated, info = env.step(champion.act(adapter, obs))
+                    done = terminated or truncated
+                else:
+                    actions = {"paddle_0": champion.act(adapter, observations["paddle_0"]),
+                               "paddle_1": other.act(adapter, observations["paddle_1"])}
+                    observations, _, terminations, truncations, infos = env.step(actions)
+                    done = any(terminations.values()) or any(truncations.values())
+                steps += 1
     finally:
         env.close()
     return out

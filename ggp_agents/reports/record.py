@@ -24,6 +24,7 @@ The file is written under a temporary name in the same folder and renamed when c
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 from pathlib import Path
@@ -33,7 +34,7 @@ import numpy as np
 from ggp_agents.champion import Champion, load_champion
 from ggp_agents.reports._optional import require
 
-__all__ = ["FORMATS", "DEFAULT_MAX_STEPS", "record", "main_record", "add_record_arguments", "run_record"]
+__all__ = ["FORMATS", "DEFAULT_MAX_STEPS", "record", "video_writer", "env_render_fps", "main_record", "add_record_arguments", "run_record"]
 
 #: Output suffixes :func:`record` writes.
 FORMATS = (".mp4", ".gif")
@@ -164,7 +165,7 @@ class _GifWriter:
 
 
 # ------------------------------------------------------------------------------ record
-def _render_fps(env) -> float:
+def env_render_fps(env) -> float:
     fps = env.metadata.get("render_fps")
     return float(fps) if isinstance(fps, (int, float)) and fps > 0 else 30.0
 
@@ -195,6 +196,31 @@ def _score_text(episode: int, episodes: int, info: dict, total: float) -> str:
     return f"episode {episode}/{episodes}   return {format(total, '.6g')}"
 
 
+@contextlib.contextmanager
+def video_writer(out: Path, fps: float):
+    """A writer (``append(frame)``) for ``out`` (.mp4 or .gif) that writes to a temporary name beside it
+    and renames it into place on success; on any error the partial file is removed."""
+    suffix = check_format(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.stem}.{os.getpid()}.tmp{suffix}")
+    writer = None
+    try:
+        writer = (_Mp4Writer if suffix == ".mp4" else _GifWriter)(tmp, fps)
+        yield writer
+        writer.close()
+        writer = None
+        os.replace(tmp, out)
+    except BaseException:
+        if writer is not None:
+            try:
+                writer.close()
+            except Exception:  # the original error matters more
+                pass
+        if tmp.exists():
+            tmp.unlink()
+        raise
+
+
 def record(
     champion: str | os.PathLike | Champion,
     out: str | os.PathLike,
@@ -211,7 +237,7 @@ def record(
     See the module docstring for frame counts and formats.
     """
     out = Path(out)
-    suffix = check_format(out)
+    check_format(out)  # before any work: an unknown suffix is an error at once
     _check_count("episodes", episodes, 1)
     _check_count("seed", seed, 0)
     _check_count("max_steps", max_steps, 1, allow_none=True)
@@ -221,41 +247,26 @@ def record(
         champion = load_champion(champion)
     _check_rgb_array(champion)
     env, adapter = champion.make_env(render_mode="rgb_array")
-    fps = float(fps) if fps is not None else _render_fps(env)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.stem}.{os.getpid()}.tmp{suffix}")
-    writer = None
+    fps = float(fps) if fps is not None else env_render_fps(env)
     try:
-        writer = (_Mp4Writer if suffix == ".mp4" else _GifWriter)(tmp, fps)
-        overlay, size = None, None
-        for e in range(1, episodes + 1):
-            obs, info = env.reset(seed=seed + e - 1)
-            total, steps, done = 0.0, 0, False
-            while True:
-                frame = as_rgb_frame(env.render())
-                if size is None:
-                    size, overlay = frame.shape, Overlay(frame.shape[0])
-                elif frame.shape != size:
-                    raise ValueError(f"{champion.env_id} rendered a frame of shape {frame.shape} after frames of shape {size}; a video needs one size")
-                writer.append(overlay.draw(frame, _score_text(e, episodes, info, total)))
-                if done or steps == max_steps:
-                    break
-                obs, reward, terminated, truncated, info = env.step(champion.act(adapter, obs))
-                total += float(reward)
-                steps += 1
-                done = terminated or truncated
-        writer.close()
-        writer = None
-        os.replace(tmp, out)
-    except BaseException:
-        if writer is not None:
-            try:
-                writer.close()
-            except Exception:  # the original error matters more
-                pass
-        if tmp.exists():
-            tmp.unlink()
-        raise
+        with video_writer(out, fps) as writer:
+            overlay, size = None, None
+            for e in range(1, episodes + 1):
+                obs, info = env.reset(seed=seed + e - 1)
+                total, steps, done = 0.0, 0, False
+                while True:
+                    frame = as_rgb_frame(env.render())
+                    if size is None:
+                        size, overlay = frame.shape, Overlay(frame.shape[0])
+                    elif frame.shape != size:
+                        raise ValueError(f"{champion.env_id} rendered a frame of shape {frame.shape} after frames of shape {size}; a video needs one size")
+                    writer.append(overlay.draw(frame, _score_text(e, episodes, info, total)))
+                    if done or steps == max_steps:
+                        break
+                    obs, reward, terminated, truncated, info = env.step(champion.act(adapter, obs))
+                    total += float(reward)
+                    steps += 1
+                    done = terminated or truncated
     finally:
         env.close()
     return out
