@@ -20,8 +20,14 @@ A run directory holds:
 - ``champion.json``: the champion (see :mod:`ggp_agents.champion`);
 - ``summary.json``: the result.
 
-Every file is written to a temporary name and renamed, so an interruption never leaves a
-half-written file.
+Every file is written to a temporary name and renamed (``log.jsonl`` is appended; a line cut off
+by a crash is restored from the checkpoint on resume), so an interruption never leaves a
+half-written file. A checkpoint holds the state after the last complete generation, so Ctrl-C in
+the middle of one loses only that generation's work.
+
+An evaluator (``backend``) may keep state of its own, such as self-play's hall of fame: the loop
+calls its ``after_generation(strategy, result)`` (whose dict joins the log row), saves its
+``state_dict()`` in every checkpoint and gives it back through ``load_state_dict`` on resume.
 """
 
 from __future__ import annotations
@@ -178,7 +184,6 @@ class _Run:
 
         two_player = selfplay.is_two_player(env_id)  # a PettingZoo id: self-play, no Gymnasium spec
         spec = None if two_player else resolve_env_id(env_id)
-        self.spec_id = env_id
         if two_player:
             spaces = selfplay.agent_spaces(env_id, env_kwargs)  # one agent's; both paddles share them
         else:
