@@ -1,0 +1,268 @@
+"""Time to solve: wall time until the default configuration's champion meets each game's bar.
+
+    python benchmarks/solve.py                              # every env, seeds 0, 1, 2
+    python benchmarks/solve.py --envs CartPole-v1 ggp/Pong-v0 --seeds 1
+    python benchmarks/solve.py --budget-scale 0.1 --seeds 1 # a quick check that it works
+
+For each env and each seed 0 .. N-1 (``--seeds N``) one NEAT run with the **default
+configuration**: ``train(env_id, "neat", seed=s)`` with the default ``NEATConfig`` and the
+default ``TrainConfig`` (fitness = the episode return, 3 episodes per candidate, the default
+backend); only the stop settings are set by this script. The run trains in chunks (``train``,
+then ``resume`` with a later stop; resume is exact, so chunking does not change the
+trajectory). After each chunk the champion (``champion.json``, the best candidate by training
+fitness so far) plays 20 episodes on the run's held-out seeds
+(:func:`ggp_agents.trainer.heldout_seeds`), never seen in training, and the bar is checked on
+the final ``info`` of each episode. The run stops when the bar is met or its time budget is
+spent.
+
+**Wall time** counts everything from the ``train`` call to the check that met the bar:
+training, writing the run directory and checkpoints, and the held-out checks themselves. A
+check is skipped (its result reused) when the champion has not changed since the last one,
+since it would replay the same network on the same seeds. Chunks are sized so checks cost
+little: CartPole is checked after every generation; the other games after 5 generations,
+then after each stretch of training (the trainer's ``time_limit``) of ~10 s, or 3 times the
+last check's duration, or 5 generations at the last chunk's pace, whichever is longest. The row's time is the median over the seeds; a seed that does not meet its bar
+counts as slower than every seed that does.
+
+Bars (issue 7) on 20 held-out episodes:
+
+- ``CartPole-v1``: mean return >= 475, budget 5 s;
+- ``ggp/Pong-v0``: wins >= 90 % of games (a game is one episode to ``target_score`` 11;
+  a win is ``info["score"] > info["opponent_score"]`` at its end) against the default
+  computer paddle, budget 2 min;
+- ``ggp/FlappyBird-v0``: mean ``info["score"]`` (pipes) >= 100, budget 5 min;
+- ``ggp/Snake-v0``: mean ``info["score"]`` (food) >= 20 on the default grid, budget 10 min;
+- ``ggp/Platformer-v0``: reaches the flag of level 1 (``info["flag"]``) in the majority of
+  the episodes (at least 11 of 20), budget 15 min. The issue says "reaches the flag of its
+  first level"; this is our reading of it for a stochastic start.
+
+A bar that is not met reports the best metric any check reached and the time spent.
+
+Output: the command line and machine note, then a markdown table on stdout, a row printed as
+soon as each env is done; progress (one line per check) goes to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import shlex
+import statistics
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+
+import numpy as np  # noqa: E402
+
+from ggp_agents.champion import load_champion  # noqa: E402
+from ggp_agents.trainer import TrainConfig, heldout_seeds, resume, train  # noqa: E402
+
+HELDOUT = 20  # held-out episodes per check (issue 7)
+MIN_CHUNK_SECONDS = 10.0  # train at least this long between checks (scaled down with small budgets)
+CHECK_SHARE = 3.0  # ... and at least this many times the last check's duration
+
+
+@dataclass(frozen=True)
+class Bar:
+    """What "solved" means for one env: a metric over the held-out episodes and its threshold."""
+
+    env_id: str
+    text: str  # the bar, for the table
+    budget: float  # seconds
+    min_chunk: int  # generations between checks, at least
+    metric: Callable[[list[float], list[dict]], float]  # (returns, final infos) -> metric
+    threshold: float
+    show: Callable[[float], str]  # a metric value, for the table
+
+
+def _mean_return(returns, infos):
+    return float(np.mean(returns))
+
+
+def _wins(returns, infos):
+    return float(sum(i["score"] > i["opponent_score"] for i in infos))
+
+
+def _mean_score(returns, infos):
+    return float(np.mean([i["score"] for i in infos]))
+
+
+def _flags(returns, infos):
+    return float(sum(bool(i["flag"]) for i in infos))
+
+
+BARS = {
+    b.env_id: b
+    for b in (
+        Bar("CartPole-v1", "mean return >= 475", 5.0, 1, _mean_return, 475.0, lambda m: f"mean return {m:.1f}"),
+        Bar("ggp/Pong-v0", "wins >= 90 % of games to 11", 120.0, 5, _wins, 18, lambda m: f"{m:.0f}/{HELDOUT} wins"),
+        Bar("ggp/FlappyBird-v0", "mean >= 100 pipes", 300.0, 5, _mean_score, 100.0, lambda m: f"mean {m:.1f} pipes"),
+        Bar("ggp/Snake-v0", "mean >= 20 food", 600.0, 5, _mean_score, 20.0, lambda m: f"mean {m:.1f} food"),
+        Bar("ggp/Platformer-v0", "flag of level 1 in > 50 % of episodes", 900.0, 5, _flags, 11, lambda m: f"flag in {m:.0f}/{HELDOUT}"),
+    )
+}
+
+
+@dataclass
+class Outcome:
+    """One seed's run: when (if ever) it met the bar, and how far it got."""
+
+    seed: int
+    met: bool
+    seconds: float  # to the bar if met, else the time spent
+    generations: int
+    best_metric: float
+    check_seconds: float  # of ``seconds``, spent in held-out checks
+    checks: int
+
+    def cell(self, bar: Bar) -> str:
+        if self.met:
+            return f"{self.seconds:.1f} s (gen {self.generations})"
+        return f"not met: best {bar.show(self.best_metric)} after {self.seconds:.0f} s (gen {self.generations})"
+
+
+def play_heldout(run_dir: Path, seed: int) -> tuple[list[float], list[dict]]:
+    """The champion's return and final info on each of the run's held-out seeds."""
+    champion = load_champion(run_dir)
+    env, adapter = champion.make_env()
+    returns, infos = [], []
+    try:
+        for s in heldout_seeds(seed, HELDOUT):
+            obs, info = env.reset(seed=s)
+            total, done = 0.0, False
+            while not done:
+                obs, reward, terminated, truncated, info = env.step(champion.act(adapter, obs))
+                total += float(reward)
+                done = terminated or truncated
+            returns.append(total)
+            infos.append(info)
+    finally:
+        env.close()
+    return returns, infos
+
+
+def solve(bar: Bar, seed: int, run_dir: Path, budget: float) -> Outcome:
+    """Train ``bar.env_id`` with the default configuration until its champion meets the bar or ``budget`` runs out."""
+    start = time.perf_counter()
+    chunk_seconds = min(MIN_CHUNK_SECONDS, budget / 12)
+    generations, trained = 0, 0.0  # trained: the trainer's own elapsed seconds
+    stop_after = None  # seconds of training in the next chunk (None: the first chunk, bar.min_chunk generations)
+    best, check_seconds, checks = -math.inf, 0.0, 0
+    last_network, last_metric = None, None
+    while True:
+        left = budget - (time.perf_counter() - start)
+        if left <= 0:
+            return Outcome(seed, False, time.perf_counter() - start, generations, best, check_seconds, checks)
+        # the only settings we choose: CartPole checks every generation, the others every ~stop_after seconds
+        if bar.min_chunk == 1 or stop_after is None:
+            stop = dict(generations=generations + bar.min_chunk, time_limit=trained + left)
+        else:
+            stop = dict(generations=None, time_limit=trained + min(left, stop_after))
+        t = time.perf_counter()
+        if generations == 0:
+            result = train(bar.env_id, "neat", seed=seed, fitness_threshold=float("inf"), heldout_episodes=0, out=run_dir, progress=False, **stop)
+        else:
+            result = resume(run_dir, **stop)
+        per_generation = (time.perf_counter() - t) / max(1, result.generations - generations)
+        generations, trained = result.generations, result.elapsed
+
+        t = time.perf_counter()
+        network = load_champion(run_dir).data["network"]
+        if network == last_network:  # same champion, same seeds: same result
+            metric = last_metric
+        else:
+            metric = bar.metric(*play_heldout(run_dir, seed))
+            checks += 1
+        last_network, last_metric = network, metric
+        check = time.perf_counter() - t
+        check_seconds += check
+        best = max(best, metric)
+        elapsed = time.perf_counter() - start
+        print(
+            f"{bar.env_id} seed {seed}: gen {generations}, {elapsed:.1f} s, champion fitness {result.fitness:.4g}, "
+            f"held-out {bar.show(metric)} (check {check:.1f} s)",
+            file=sys.stderr,
+            flush=True,
+        )
+        if metric >= bar.threshold:
+            return Outcome(seed, True, elapsed, generations, best, check_seconds, checks)
+        # at least ~min_chunk generations (at the last chunk's pace) and ~chunk_seconds, and 3x the check
+        stop_after = max(chunk_seconds, CHECK_SHARE * check, bar.min_chunk * per_generation)
+
+
+def median_time(outcomes: list[Outcome]) -> float:
+    """The median time to the bar, a seed that missed it counting as slower than any that met it (inf)."""
+    return statistics.median_high(sorted(o.seconds if o.met else math.inf for o in outcomes))
+
+
+def machine_note() -> str:
+    load = " / ".join(f"{x:.1f}" for x in os.getloadavg())
+    return (
+        f"{platform.node() or 'machine'}: {os.cpu_count()} CPUs, {platform.processor() or platform.machine()}, "
+        f"Python {platform.python_version()}, numpy {np.__version__}; load average (1/5/15 min) {load}. "
+        "The machine is shared with other work running at the same time, so times are noisy."
+    )
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--envs", nargs="+", default=list(BARS), metavar="ENV_ID", help=f"envs to run (default: all of {', '.join(BARS)})")
+    parser.add_argument("--seeds", type=int, default=3, help="seeds 0 .. N-1 per env (default 3); the row is their median")
+    parser.add_argument("--budget-scale", type=float, default=1.0, help="multiply every time budget (e.g. 0.1 for a quick check)")
+    parser.add_argument("--out", type=Path, default=None, help="directory for the run directories (default: a new temporary one)")
+    args = parser.parse_args(argv)
+    unknown = [e for e in args.envs if e not in BARS]
+    if unknown:
+        parser.error(f"unknown env(s) {', '.join(unknown)}: expected some of {', '.join(BARS)}")
+    if args.seeds < 1:
+        parser.error(f"--seeds must be at least 1, got {args.seeds}")
+    if not args.budget_scale > 0:
+        parser.error(f"--budget-scale must be positive, got {args.budget_scale}")
+    out = args.out if args.out is not None else Path(tempfile.mkdtemp(prefix="ggp-solve-"))
+    defaults = TrainConfig()
+
+    print("`" + shlex.join(["python", "benchmarks/solve.py", *(sys.argv[1:] if argv is None else argv)]) + "`")
+    print()
+    print(f"{time.strftime('%Y-%m-%d %H:%M')}. {machine_note()}")
+    print()
+    print(
+        f"Default configuration: NEAT, default NEATConfig and TrainConfig (backend {defaults.backend!r}, "
+        f"{defaults.episodes} episodes per candidate, fitness = episode return); only the stop settings are set. "
+        f"Bars on {HELDOUT} held-out episodes (the run's heldout_seeds). Wall time includes training, "
+        f"run-directory writes and the held-out checks (share of time in checks in its own column). "
+        f"Platformer's bar is our reading of 'reaches the flag of its first level': the flag in a majority "
+        f"(at least 11) of the {HELDOUT} episodes. Run directories: {out}"
+    )
+    print()
+    seeds = list(range(args.seeds))
+    print("| env | bar | budget | " + " | ".join(f"seed {s}" for s in seeds) + " | median time | met within budget | checks (time share) |")
+    print("|---|---|---:|" + "---|" * len(seeds) + "---:|---|---:|", flush=True)
+    for env_id in args.envs:
+        bar = BARS[env_id]
+        budget = bar.budget * args.budget_scale
+        outcomes = [solve(bar, s, out / f"{env_id.replace('/', '-')}-seed{s}", budget) for s in seeds]
+        median = median_time(outcomes)
+        n_met = sum(o.met for o in outcomes)
+        share = sum(o.check_seconds for o in outcomes) / max(1e-9, sum(o.seconds for o in outcomes))
+        in_budget = sum(o.met and o.seconds <= budget for o in outcomes)
+        verdict = ("yes" if median <= budget else "no") + f" ({n_met}/{len(seeds)} seeds met the bar, {in_budget} within budget)"
+        cells = " | ".join(o.cell(bar) for o in outcomes)
+        shown = "not met" if math.isinf(median) else f"{median:.1f} s"
+        checks = sum(o.checks for o in outcomes)
+        print(f"| {env_id} | {bar.text} | {budget:g} s | {cells} | {shown} | {verdict} | {checks} ({share:.0%}) |", flush=True)
+    print()
+    print(f"Finished {time.strftime('%Y-%m-%d %H:%M')}; load average at the end {' / '.join(f'{x:.1f}' for x in os.getloadavg())}.", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
