@@ -51,7 +51,7 @@ from multiprocessing.connection import wait
 
 import numpy as np
 
-from ggp_agents.evaluation import EnvTask, EvalResult, EvaluationError, SerialBackend, evaluate_candidate
+from ggp_agents.evaluation import EnvTask, EvalResult, EvaluationError, FitnessKeyError, SerialBackend, evaluate_candidate
 from ggp_agents.network import Network
 
 __all__ = ["BACKENDS", "ProcessBackend", "RayBackend", "make_backend"]
@@ -150,7 +150,7 @@ class _Evaluator:
         for i, net in enumerate(networks):
             try:
                 f, n = evaluate_candidate(self.env, self.adapter, net, seeds, task.fitness_key)
-            except KeyError as e:
+            except FitnessKeyError as e:
                 return "key_error", e.args[0] if e.args else repr(e)
             except Exception as first:  # one retry on a fresh env, then report
                 try:
@@ -169,7 +169,7 @@ class _Evaluator:
 
 def _raise_reply(reply: tuple) -> None:
     if reply[0] == "key_error":
-        raise KeyError(reply[1])
+        raise FitnessKeyError(reply[1])
     raise EvaluationError(reply[1])
 
 

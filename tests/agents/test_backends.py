@@ -314,3 +314,17 @@ def test_ray_backend_leaves_a_running_ray_instance_running(ray_session):
     backend.close()
     backend.close()
     assert ray_session.is_initialized()
+
+
+@pytest.mark.parametrize("name", ["serial", "process"])
+def test_missing_fitness_key_is_the_same_setting_error_on_every_backend(name):
+    from ggp_agents.evaluation import FitnessKeyError
+
+    cne = CNE(None, 4, 2, seed=0)
+    networks = [cne.network(c) for c in cne.ask()[:3]]
+    backend = make_backend(name, EnvTask("CartPole-v1", fitness_key="score"), workers=2)
+    try:
+        with pytest.raises(FitnessKeyError, match="fitness_key='score' is not in the final info"):
+            backend.evaluate(networks, [1, 2])
+    finally:
+        backend.close()
