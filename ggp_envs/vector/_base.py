@@ -45,21 +45,43 @@ class UniformStreams:
     ``on_refill(i)`` is called whenever row ``i`` changed (to update tables derived from it).
     """
 
-    def __init__(self, num_envs: int, size: int, keep: int = 0, on_refill=None):
+    def __init__(self, num_envs: int, size: int, keep: int = 0, on_refill=None, on_copy=None):
         self.size = size
         self.keep = keep
         self.on_refill = on_refill
-        self.gens: list[np.random.Generator | None] = [None] * num_envs
+        self.on_copy = on_copy  # on_copy(src, dst): row dst now equals row src (copy derived tables)
+        # a Generator, or the state of one not made yet (a row copied from a like-seeded row)
+        self.gens: list[np.random.Generator | dict | None] = [None] * num_envs
         self.buf = np.zeros((num_envs, size))
         self.cur = np.full(num_envs, size, dtype=np.int64)
         self.refills = 0  # rows topped up so far (for tests and tuning)
+        # Many sub-envs are often seeded alike (a generation's candidates share K seeds): a seed's
+        # freshly drawn row is reused while its source row is unchanged (same version).
+        self._version = np.zeros(num_envs, dtype=np.int64)
+        self._seeded: dict[int, tuple[int, int, dict]] = {}  # seed -> (row, its version, generator state)
 
     def seed(self, i: int, seed: int | None) -> None:
         """Give sub-env ``i`` the generator ``seeding.np_random(seed)``, as ``Env.reset(seed=seed)`` does."""
+        self._version[i] += 1
+        known = self._seeded.get(seed) if seed is not None else None
+        if known is not None and self._version[known[0]] == known[1] and known[0] != i:
+            src, _, state = known
+            self.gens[i] = state  # made into a Generator only if this row is ever refilled
+            self.buf[i] = self.buf[src]
+            self.cur[i] = self.keep
+            if self.on_copy is not None:
+                self.on_copy(src, i)
+            elif self.on_refill is not None:
+                self.on_refill(i)
+            return
         gen = self.gens[i] = seeding.np_random(seed)[0]
         self.buf[i, : self.keep] = 0.5  # no history yet: any valid draw
         self.buf[i, self.keep :] = gen.random(self.size - self.keep)
         self.cur[i] = self.keep
+        if seed is not None:
+            if len(self._seeded) > 4 * len(self.gens):
+                self._seeded.clear()
+            self._seeded[seed] = (i, int(self._version[i]), gen.bit_generator.state)
         if self.on_refill is not None:
             self.on_refill(i)
 
@@ -70,9 +92,15 @@ class UniformStreams:
             c = int(self.cur[i])
             rest = self.buf[i, c - self.keep :].copy()
             self.buf[i, : rest.size] = rest
-            self.buf[i, rest.size :] = self.gens[i].random(self.size - rest.size)
+            gen = self.gens[i]
+            if isinstance(gen, dict):  # a copied seed's generator state (see seed)
+                state = gen
+                gen = self.gens[i] = np.random.Generator(np.random.PCG64())
+                gen.bit_generator.state = state
+            self.buf[i, rest.size :] = gen.random(self.size - rest.size)
             self.cur[i] = self.keep
             self.refills += 1
+            self._version[i] += 1
             if self.on_refill is not None:
                 self.on_refill(i)
 

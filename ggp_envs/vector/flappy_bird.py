@@ -101,7 +101,7 @@ class FlappyBirdVectorEnv(GameVectorEnv):
         self._table_flat = self._table.reshape(n * size, 6)
         # The pipe queue (next pipe first) of sub-env i is its last n_pipes draws; one more is
         # kept for the pipe just passed, which is still drawn.
-        self._streams = UniformStreams(n, size, keep=self._n_pipes + 1, on_refill=self._tabulate)
+        self._streams = UniformStreams(n, size, keep=self._n_pipes + 1, on_refill=self._tabulate, on_copy=self._copy_table)
 
         self._state = np.empty((3, n))  # rows: bird y, bird velocity, left edge x of the next pipe
         self._state[:] = _START[:, None]
@@ -121,6 +121,9 @@ class FlappyBirdVectorEnv(GameVectorEnv):
         table[:, 2] = top / GROUND_Y
         table[:, 3] = bottom / GROUND_Y
         table[:-1, 4:] = table[1:, 2:4]
+
+    def _copy_table(self, src, dst):
+        self._table[dst] = self._table[src]
 
     def _seed_env(self, i, seed):
         self._streams.seed(i, seed)

@@ -48,15 +48,16 @@ def pong_tracker(obs):
     return np.where(ball < own - 0.02, 0, np.where(ball > own + 0.02, 2, 1))
 
 
-def assert_matches_single_envs(env_id, policy, steps, num_envs=5, seed=11, max_episode_steps=None, **kwargs):
+def assert_matches_single_envs(env_id, policy, steps, num_envs=5, seed=11, max_episode_steps=None, seeds=None, vec=None, **kwargs):
     """Step one vector env and ``num_envs`` single ``gym.make`` envs (seeded ``seed + i`` and
     autoreset on the next step, as SyncVectorEnv does) with the same actions; every output must be
     identical. Returns counts of what happened, so callers can check the events were exercised."""
     limit = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
     envs = [gym.make(env_id, **kwargs, **limit) for _ in range(num_envs)]
-    vec = CLASSES[env_id](num_envs=num_envs, **kwargs, **limit)
-    obs, info = vec.reset(seed=seed)
-    singles = [env.reset(seed=seed + i) for i, env in enumerate(envs)]
+    vec = vec if vec is not None else CLASSES[env_id](num_envs=num_envs, **kwargs, **limit)
+    seeds = [seed + i for i in range(num_envs)] if seeds is None else seeds
+    obs, info = vec.reset(seed=list(seeds))
+    singles = [env.reset(seed=s) for s, env in zip(seeds, envs)]
     assert obs.tobytes() == np.stack([o for o, _ in singles]).tobytes()
     for key in vec.info_keys:
         assert info[key].tolist() == [i[key] for _, i in singles]
@@ -132,6 +133,18 @@ def test_snake_truncations_match_single_envs(max_episode_steps):
         max_episode_steps=max_episode_steps,
     )
     assert counts["truncated"] >= 3 * 5
+
+
+@pytest.mark.parametrize("env_id", ["ggp/FlappyBird-v0", "ggp/Snake-v0"])
+def test_like_seeded_sub_envs_match_single_envs_across_refills_and_reseeding(env_id, monkeypatch):
+    # Sub-envs given the same seed share one drawn row (seeded once, copied); each must still go
+    # on exactly as its own single env, through refills and a second reset with the same seeds.
+    monkeypatch.setattr(CLASSES[env_id], "stream_size", 40 if env_id == "ggp/FlappyBird-v0" else 4)
+    seeds = [7, 7, 9, 7, 9, 9]
+    counts, vec = assert_matches_single_envs(env_id, random_policy(env_id, 3), 400, num_envs=6, seeds=seeds, **SHORT[env_id])
+    assert vec._streams.refills >= 10 and counts["terminated"] >= 20
+    counts, _ = assert_matches_single_envs(env_id, random_policy(env_id, 4), 300, num_envs=6, seeds=seeds, vec=vec, **SHORT[env_id])
+    assert counts["terminated"] >= 10
 
 
 @pytest.mark.parametrize("env_id", ["ggp/FlappyBird-v0", "ggp/Snake-v0"])
