@@ -124,10 +124,19 @@ class _Evaluator:
         self.task = task
         self.env = self.adapter = None
         self.error: str | None = None  # why the env could not be made, if it could not
+        self.batched = None  # where the env has an exact vector form, a chunk runs in lockstep
         try:
             self.env, self.adapter = task.make()
         except Exception as e:  # reported by the first chunk, which tries again
             self.error = repr(e)
+            return
+        try:
+            from ggp_agents.batched import BatchedBackend, exact_vector_class
+
+            if type(task) is EnvTask and exact_vector_class(task.env_id) is not None:
+                self.batched = BatchedBackend(task)
+        except Exception:  # the per-candidate loop works for every env
+            self.batched = None
 
     def _remake(self) -> None:
         if self.env is not None:
@@ -146,6 +155,15 @@ class _Evaluator:
             except Exception as e:
                 which = _candidates(start, start + len(networks))
                 return "failed", f"cannot make {task.env_id} in a worker for {which}: {e!r}{_FRESH_PROCESS}"
+        if self.batched is not None and networks:
+            try:  # bit-identical to the loop below; on any failure the loop retries and reports
+                result = self.batched.evaluate(networks, seeds)
+                return "ok", result.fitnesses.tolist(), result.steps
+            except FitnessKeyError as e:
+                return "key_error", e.args[0] if e.args else repr(e)
+            except Exception:
+                self.batched.close()
+                self.batched = None
         fitnesses, steps = [], 0
         for i, net in enumerate(networks):
             try:
@@ -163,6 +181,8 @@ class _Evaluator:
         return "ok", fitnesses, steps
 
     def close(self) -> None:
+        if self.batched is not None:
+            self.batched.close()
         if self.env is not None:
             self.env.close()
 

@@ -328,3 +328,19 @@ def test_missing_fitness_key_is_the_same_setting_error_on_every_backend(name):
             backend.evaluate(networks, [1, 2])
     finally:
         backend.close()
+
+
+def test_workers_run_their_chunk_batched_where_the_env_has_an_exact_vector_form():
+    from ggp_agents.backends import _Evaluator
+
+    neat = NEAT(NEATConfig(pop_size=12), 8, 2, seed=1)
+    networks = [neat.network(g) for g in neat.ask()]
+    flappy, cartpole = _Evaluator(EnvTask("ggp/FlappyBird-v0")), _Evaluator(EnvTask("CartPole-v1"))
+    try:
+        assert flappy.batched is not None and cartpole.batched is None
+        status, fitnesses, steps = flappy.evaluate(0, networks, [3, 4])
+        expected = [evaluate_candidate(flappy.env, flappy.adapter, n, [3, 4]) for n in networks]
+        assert status == "ok" and fitnesses == [f for f, _ in expected] and steps == sum(n for _, n in expected)
+    finally:
+        flappy.close()
+        cartpole.close()
