@@ -49,6 +49,7 @@ from ggp_agents.batched import BatchedBackend  # noqa: E402
 from ggp_agents.evaluation import EnvTask, SerialBackend  # noqa: E402
 from ggp_agents.neat import NEAT, NEATConfig  # noqa: E402
 from ggp_agents.trainer import generation_seeds  # noqa: E402
+from _tables import markdown_table  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
 
 ENV_ID = "ggp/FlappyBird-v0"
 THEIR_ENV_ID = "FlappyBird-v0"  # flappy-bird-gymnasium
@@ -155,12 +156,6 @@ def run_neat_python(config_path: Path, generations: int, episodes: int, seed: in
 
 
 # ------------------------------------------------------------------ report
-def table(header: list[str], rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" if i == 0 else "---:" for i in range(len(header))) + "|"]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(lines)
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--generations", type=int, default=8, help="timed generations per run (default 8)")
@@ -211,7 +206,7 @@ def main(argv=None) -> int:
             f"{r.loop_rate:,.0f}", f"{r.eval_rate / theirs.eval_rate:.1f}x", f"{r.loop_rate / theirs.loop_rate:.1f}x",
             f"{r.best:.2f}",
         ])
-    print(table(header, rows))
+    print(markdown_table(header, rows))
     ratio = runs[0].eval_rate / theirs.eval_rate
     print()
     print(f"Target (issue 7): at least {TARGET:g}x neat-python's rate: {'met' if ratio >= TARGET else 'not met'} "

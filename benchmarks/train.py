@@ -45,6 +45,7 @@ import numpy as np
 from ggp_agents import train
 from ggp_agents import evaluation
 from ggp_agents.trainer import generation_seeds, heldout_seeds
+from _tables import fmt, markdown_table  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
 
 DEFAULT_NEAT_PYTHON_CONFIG = Path(__file__).resolve().parents[2] / "shared/reference/neat-python/config-cartpole-feedforward"
 ENV_ID = "CartPole-v1"
@@ -190,10 +191,6 @@ def speedup(generations: int, workers: int, episodes: int, workdir: Path) -> Spe
 
 
 # ------------------------------------------------------------------ report
-def fmt(x: float, digits: int = 0) -> str:
-    return "-" if x != x else f"{x:,.{digits}f}"
-
-
 def summarise(name: str, runs: list[Run]) -> list[str]:
     med = statistics.median
     solved = [r for r in runs if r.solved]
@@ -206,12 +203,6 @@ def summarise(name: str, runs: list[Run]) -> list[str]:
         fmt(med(r.train_steps / r.train_seconds for r in runs)),
         fmt(med(r.eval_steps / r.eval_seconds for r in runs)),
     ]
-
-
-def table(header: list[str], rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" if i == 0 else "---:" for i in range(len(header))) + "|"]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(lines)
 
 
 def main(argv=None) -> int:
@@ -271,7 +262,7 @@ def main(argv=None) -> int:
         b = statistics.median(getattr(r, f"{key}_steps") / getattr(r, f"{key}_seconds") for r in theirs)
         ratio.append(f"{a / b:.2f}x")
     rows.append(ratio)
-    print(table(header, rows))
+    print(markdown_table(header, rows))
 
     if isinstance(backend, str):
         print(f"\nbackend comparison skipped: {backend}")
@@ -281,7 +272,7 @@ def main(argv=None) -> int:
         print(f"Backends: NEAT {ENV_ID}, seed 0, {args.speedup_generations} generations, no threshold, no held-out episodes; "
               f"logs identical: {'yes' if b.identical_logs else 'NO'}")
         print()
-        print(table(
+        print(markdown_table(
             ["backend", "workers", "wall time (s)", "steps/s", "speed-up"],
             [
                 ["serial", "1", fmt(b.serial_seconds, 2), fmt(b.env_steps / b.serial_seconds), "1.00x"],

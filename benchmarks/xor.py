@@ -32,10 +32,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from ggp_agents.cne import CNE, CNEConfig
 from ggp_agents.problems.xor import XOR_INPUTS, XOR_TARGETS, solve_xor, xor_fitness
+from _tables import fmt, markdown_table  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
 
 DEFAULT_NEAT_PYTHON_CONFIG = Path(__file__).resolve().parents[2] / "shared/reference/neat-python/config-xor-feedforward"
 THRESHOLD = 3.9
@@ -147,17 +146,13 @@ def run_neat_python(config_path: Path, runs: int, max_generations: int) -> Resul
 
 
 # ------------------------------------------------------------------ report
-def _fmt(x, digits=0) -> str:
-    return "-" if x is None or x != x else f"{x:,.{digits}f}"
-
-
 def summary_row(r: Result, reference: Result | None) -> list[str]:
     wins = r.wins
     evals = [w.evaluations for w in wins]
     hidden = [w.hidden_nodes for w in wins]
     if reference is not None and reference is not r and reference.wins:
-        ratio_evals = _fmt(r.mean_evaluations() / reference.mean_evaluations(), 2) + "x"
-        ratio_ms = _fmt(r.ms_per_generation() / reference.ms_per_generation(), 2) + "x"
+        ratio_evals = fmt(r.mean_evaluations() / reference.mean_evaluations(), 2) + "x"
+        ratio_ms = fmt(r.ms_per_generation() / reference.ms_per_generation(), 2) + "x"
     else:
         ratio_evals = ratio_ms = "-"
     return [
@@ -165,13 +160,13 @@ def summary_row(r: Result, reference: Result | None) -> list[str]:
         r.criterion,
         str(r.pop_size),
         f"{len(wins)}/{len(r.runs)} ({100.0 * len(wins) / len(r.runs):.0f} %)",
-        _fmt(statistics.fmean(evals)) if evals else "-",
-        _fmt(statistics.median(evals)) if evals else "-",
-        _fmt(max(evals)) if evals else "-",
-        _fmt(statistics.fmean(w.generations for w in wins), 1) if wins else "-",
-        _fmt(statistics.fmean(hidden), 1) if hidden else "-",
-        _fmt(r.ms_per_generation(), 2),
-        _fmt(r.us_per_evaluation(), 0),
+        fmt(statistics.fmean(evals)) if evals else "-",
+        fmt(statistics.median(evals)) if evals else "-",
+        fmt(max(evals)) if evals else "-",
+        fmt(statistics.fmean(w.generations for w in wins), 1) if wins else "-",
+        fmt(statistics.fmean(hidden), 1) if hidden else "-",
+        fmt(r.ms_per_generation(), 2),
+        fmt(r.us_per_evaluation(), 0),
         ratio_evals,
         ratio_ms,
     ]
@@ -182,12 +177,6 @@ HEADER = [
     "mean generations", "hidden nodes (winners, mean)", "ms / generation (median)", "us / evaluation (median)",
     "mean evals vs neat-python", "ms / generation vs neat-python",
 ]
-
-
-def markdown_table(rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(HEADER) + " |", "|" + "|".join("---" for _ in HEADER) + "|"]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
-    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -256,7 +245,7 @@ def main(argv: list[str] | None = None) -> int:
             )
 
     print(f"\nCommand: {command}\n")
-    print(markdown_table([summary_row(r, reference) for r in results]))
+    print(markdown_table(HEADER, [summary_row(r, reference) for r in results], numbers_right=False))
     print(
         "\nEvaluations = generations x population size, up to and including the solving generation, over solved runs. "
         "Ratios are ours / neat-python (mean evaluations; median ms per generation). "
