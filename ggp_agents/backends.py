@@ -51,7 +51,7 @@ from multiprocessing.connection import wait
 
 import numpy as np
 
-from ggp_agents.evaluation import EnvTask, EvalResult, EvaluationError, FitnessKeyError, SerialBackend, evaluate_candidate
+from ggp_agents.evaluation import EnvTask, EvalResult, EvaluationError, FitnessKeyError, SerialBackend
 from ggp_agents.network import Network
 
 __all__ = ["BACKENDS", "ProcessBackend", "RayBackend", "make_backend"]
@@ -122,11 +122,11 @@ class _Evaluator:
 
     def __init__(self, task: EnvTask):
         self.task = task
-        self.env = self.adapter = None
+        self.serial: SerialBackend | None = None  # the candidate loop, with its env
         self.error: str | None = None  # why the env could not be made, if it could not
         self.batched = None  # where the env has an exact vector form, a chunk runs in lockstep
         try:
-            self.env, self.adapter = task.make()
+            self.serial = SerialBackend(task)
         except Exception as e:  # reported by the first chunk, which tries again
             self.error = repr(e)
             return
@@ -138,25 +138,16 @@ class _Evaluator:
         except Exception:  # the per-candidate loop works for every env
             self.batched = None
 
-    def _remake(self) -> None:
-        if self.env is not None:
-            try:
-                self.env.close()
-            except Exception:
-                pass
-            self.env = self.adapter = None
-        self.env, self.adapter = self.task.make()
-
     def evaluate(self, start: int, networks: list[Network], seeds: list[int]) -> tuple:
         task = self.task
-        if self.env is None:
+        if self.serial is None:
             try:
-                self._remake()
+                self.serial = SerialBackend(task)
             except Exception as e:
                 which = _candidates(start, start + len(networks))
                 return "failed", f"cannot make {task.env_id} in a worker for {which}: {e!r}{_FRESH_PROCESS}"
         if self.batched is not None and networks:
-            try:  # bit-identical to the loop below; on any failure the loop retries and reports
+            try:  # bit-identical to the serial loop; on any failure that loop retries and reports
                 result = self.batched.evaluate(networks, seeds)
                 return "ok", result.fitnesses.tolist(), result.steps
             except FitnessKeyError as e:
@@ -164,27 +155,19 @@ class _Evaluator:
             except Exception:
                 self.batched.close()
                 self.batched = None
-        fitnesses, steps = [], 0
-        for i, net in enumerate(networks):
-            try:
-                f, n = evaluate_candidate(self.env, self.adapter, net, seeds, task.fitness_key)
-            except FitnessKeyError as e:
-                return "key_error", e.args[0] if e.args else repr(e)
-            except Exception as first:  # one retry on a fresh env, then report
-                try:
-                    self._remake()
-                    f, n = evaluate_candidate(self.env, self.adapter, net, seeds, task.fitness_key)
-                except Exception as e:
-                    return "failed", f"evaluating candidate {start + i} on {task.env_id} failed twice: {e!r} (first: {first!r})"
-            fitnesses.append(f)
-            steps += n
-        return "ok", fitnesses, steps
+        try:
+            result = self.serial.evaluate(networks, seeds, start=start)
+        except FitnessKeyError as e:
+            return "key_error", e.args[0] if e.args else repr(e)
+        except EvaluationError as e:
+            return "failed", str(e)
+        return "ok", result.fitnesses.tolist(), result.steps
 
     def close(self) -> None:
         if self.batched is not None:
             self.batched.close()
-        if self.env is not None:
-            self.env.close()
+        if self.serial is not None:
+            self.serial.close()
 
 
 def _raise_reply(reply: tuple) -> None:

@@ -154,7 +154,9 @@ class SerialBackend:
         self.task = task
         self.env, self.adapter = task.make()
 
-    def evaluate(self, networks: list[Network], seeds: list[int]) -> EvalResult:
+    def evaluate(self, networks: list[Network], seeds: list[int], start: int = 0) -> EvalResult:
+        """Fitness of each network in order; ``start`` numbers the candidates in error messages
+        (a worker evaluating a chunk of a generation passes its offset)."""
         fitnesses, steps = np.empty(len(networks)), 0
         for i, net in enumerate(networks):
             try:
@@ -163,16 +165,21 @@ class SerialBackend:
                 raise
             except Exception as first:  # one retry on a fresh env, then report
                 try:
-                    self.env.close()
-                except Exception:  # a broken env may not close; the error to report is the first one
-                    pass
-                self.env, self.adapter = self.task.make()
-                try:
+                    self._remake()
                     fitnesses[i], n = evaluate_candidate(self.env, self.adapter, net, seeds, self.task.fitness_key)
                 except Exception as e:
-                    raise EvaluationError(f"evaluating candidate {i} on {self.task.env_id} failed twice: {e!r} (first: {first!r})") from e
+                    raise EvaluationError(
+                        f"evaluating candidate {start + i} on {self.task.env_id} failed twice: {e!r} (first: {first!r})"
+                    ) from e
             steps += n
         return EvalResult(fitnesses, steps)
+
+    def _remake(self) -> None:
+        try:
+            self.env.close()
+        except Exception:  # a broken env may not close; the error to report is the first one
+            pass
+        self.env, self.adapter = self.task.make()
 
     def close(self) -> None:
         self.env.close()

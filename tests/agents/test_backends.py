@@ -339,7 +339,7 @@ def test_workers_run_their_chunk_batched_where_the_env_has_an_exact_vector_form(
     try:
         assert flappy.batched is not None and cartpole.batched is None
         status, fitnesses, steps = flappy.evaluate(0, networks, [3, 4])
-        expected = [evaluate_candidate(flappy.env, flappy.adapter, n, [3, 4]) for n in networks]
+        expected = [evaluate_candidate(flappy.serial.env, flappy.serial.adapter, n, [3, 4]) for n in networks]
         assert status == "ok" and fitnesses == [f for f, _ in expected] and steps == sum(n for _, n in expected)
     finally:
         flappy.close()
