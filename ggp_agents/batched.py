@@ -50,20 +50,25 @@ import math
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.wrappers import OrderEnforcing, PassiveEnvChecker, TimeLimit
 
 from ggp_agents.evaluation import EnvTask, EvalResult, EvaluationError, FitnessKeyError, resolve_env_id
-from ggp_agents.network import Network, stack
+from ggp_agents.network import ACTIVATIONS, Network, stack
 
-__all__ = ["BatchedBackend", "TAIL", "exact_vector_class"]
+__all__ = ["BatchedBackend", "TAIL", "TAIL_EXPORT", "exact_vector_class"]
 
-#: Episodes left at which the vector phase hands the survivors to single envs (see the module
-#: docstring). Low, because the survivors' actions so far are replayed: on Flappy Bird's first
-#: generations, 4 measured faster than 0, 8, 16 or 32.
+#: Episodes left at which the vector phase hands the survivors to single envs when they must
+#: replay their actions so far (a vector env without ``export``; see the module docstring). Low,
+#: because replaying costs: on Flappy Bird's first generations, 4 measured faster than 0, 8, 16 or 32.
 TAIL = 4
+
+#: The same where the vector env hands its sub-envs over (``GameVectorEnv.export``): one vector
+#: step costs about as much as this many episodes stepped one by one in Python.
+TAIL_EXPORT = 16
 
 #: Rows on single envs at or below which each row's own ``Network.activate`` is cheaper than one
 #: batched pass (the same floats either way).
-PER_ROW = 8
+PER_ROW = 16
 
 
 def exact_vector_class(env_id: str):
@@ -82,6 +87,57 @@ def exact_vector_class(env_id: str):
 
     cls = load_env_creator(entry) if isinstance(entry, str) else entry
     return cls if isinstance(cls, type) and issubclass(cls, GameVectorEnv) else None
+
+
+def _plain_time_limit(env) -> tuple[bool, int | None]:
+    """``(True, max_episode_steps or None)`` if ``env``'s wrappers are only Gymnasium's checks and time limit.
+
+    Such an env can be stepped unwrapped with the time limit counted by the caller: the same
+    values, without three wrapper calls per step. Any other wrapper: ``(False, None)``.
+    """
+    limit = None
+    while isinstance(env, gym.Wrapper):
+        if type(env) is TimeLimit:
+            limit = env._max_episode_steps
+        elif type(env) not in (OrderEnforcing, PassiveEnvChecker):
+            return False, None
+        env = env.env
+    return True, limit
+
+
+def _activate_rows(plans: list, inputs: list, hidden_activation: str, output_activation: str) -> np.ndarray:
+    """Outputs ``(rows, n_outputs)`` of networks given by their ``Network._plan``, one input each.
+
+    The sums of :meth:`Network.activate` in plain Python floats, row by row, with each layer's
+    activation applied once to all rows' values (elementwise, so the same floats as row by row).
+    """
+    hidden, output = ACTIVATIONS[hidden_activation], ACTIVATIONS[output_activation]
+    values = [x.tolist() for x in inputs]
+    depth = max(len(plan) for plan in plans) - 1  # hidden layers of the deepest network
+    for d in range(depth):
+        pre, counts = [], []
+        for plan, v in zip(plans, values):
+            if d < len(plan) - 1:
+                for s, conns in plan[d]:
+                    for j, w in conns:
+                        s += v[j] * w
+                    pre.append(s)
+                counts.append(len(plan[d]))
+            else:
+                counts.append(0)
+        act = hidden(np.array(pre, dtype=np.float64)).tolist()
+        k = 0
+        for v, n in zip(values, counts):
+            if n:
+                v += act[k : k + n]
+                k += n
+    pre = []
+    for plan, v in zip(plans, values):
+        for s, conns in plan[-1]:
+            for j, w in conns:
+                s += v[j] * w
+            pre.append(s)
+    return output(np.array(pre, dtype=np.float64).reshape(len(plans), -1))
 
 
 def _missing_key(fitness_key: str, keys, where: str) -> FitnessKeyError:
@@ -116,16 +172,16 @@ class BatchedBackend:
 
     ``workers`` is accepted for the common backend signature and ignored: the batched backend
     runs in one process. ``tail`` is the number of episodes left at which the vector phase hands
-    them to single envs (0: never).
+    them to single envs (0: never; None: :data:`TAIL_EXPORT` where the vector env can hand its
+    sub-envs over, else :data:`TAIL`).
     """
 
     name = "batched"
 
-    def __init__(self, task: EnvTask, workers: int | None = None, tail: int = TAIL):
-        if isinstance(tail, bool) or not isinstance(tail, (int, np.integer)) or tail < 0:
-            raise ValueError(f"invalid tail={tail!r}: expected an integer >= 0")
+    def __init__(self, task: EnvTask, workers: int | None = None, tail: int | None = None):
+        if tail is not None and (isinstance(tail, bool) or not isinstance(tail, (int, np.integer)) or tail < 0):
+            raise ValueError(f"invalid tail={tail!r}: expected an integer >= 0, or None for the default")
         self.task = task
-        self.tail = int(tail)
         self.env, self.adapter = task.make()
         self._where = task.env_id if self.env.spec is None else self.env.spec.id
         adapter = self.adapter
@@ -133,6 +189,12 @@ class BatchedBackend:
         if not (isinstance(adapter.observation_space, spaces.Box) and isinstance(adapter.action_space, spaces.Discrete)):
             cls = None
         self.vector_class = cls
+        # the vector env can hand a sub-env to a single env (else the tail replays its actions)
+        self._exports = cls is not None and cls.supports_export()
+        if tail is None:
+            tail = TAIL_EXPORT if self._exports else TAIL
+        self.tail = int(tail)
+        self._unwrap, self._limit = _plain_time_limit(self.env)
         self._vector = None  # the vector env, remade when the generation's size changes
         self._singles = [self.env]  # single envs for the tail and for envs without a vector form
 
@@ -194,13 +256,13 @@ class BatchedBackend:
                 f"{self.task.env_id} needs {a.n_inputs} and {a.n_outputs}"
             )
         if self.vector_class is not None:
-            rows, envs, obs, totals = self._run_vector(gen, batch)
+            rows, envs, obs, totals, elapsed = self._run_vector(gen, batch)
         else:
             rows = np.arange(gen.N)
             envs = self._single_envs(gen.N)
             obs = [env.reset(seed=gen.seed_of[r])[0] for env, r in zip(envs, rows.tolist())]
-            totals = [0.0] * gen.N
-        self._run_singles(gen, batch, rows.tolist(), envs, obs, totals)
+            totals, elapsed = [0.0] * gen.N, [0] * gen.N
+        self._run_singles(gen, batch, rows.tolist(), envs, obs, totals, elapsed)
         return gen.result()
 
     def _run_vector(self, gen: _Generation, batch):
@@ -226,9 +288,10 @@ class BatchedBackend:
             else:
                 out = net.activate(x[computed, None, :]).reshape(computed.size, -1)
                 actions[computed] = out.argmax(axis=1) + start
-            if t == history.shape[0]:
-                history = np.concatenate([history, np.empty_like(history)])
-            history[t] = actions
+            if not self._exports:
+                if t == history.shape[0]:
+                    history = np.concatenate([history, np.empty_like(history)])
+                history[t] = actions
             t += 1
             obs, reward, terminated, truncated, info = envs.step(actions)
             totals += reward  # the same float64 additions as run_episode's for the rows alive
@@ -250,8 +313,12 @@ class BatchedBackend:
                     net = batch.select(gen.network_of[computed])
                     n_computed = n_live
         live = np.flatnonzero(alive)
-        # the tail: each live row continues on a single env, replaying its actions so far
         singles = self._single_envs(live.size)
+        if self._exports:  # the tail: each live row goes on in a single env given its state
+            for env, r in zip(singles, live.tolist()):
+                envs.export(r, env.unwrapped)
+            return live, singles, list(obs[live]), totals[live].tolist(), [t] * live.size
+        # the tail, for a vector env without export: each live row replays its actions so far
         single_obs = []
         for env, r in zip(singles, live.tolist()):
             o, _ = env.reset(seed=gen.seed_of[r])
@@ -267,48 +334,62 @@ class BatchedBackend:
                     f"({self.vector_class.__name__} is not exactly the single env); use backend='serial'"
                 )
             single_obs.append(o)
-        return live, singles, single_obs, totals[live].tolist()
+        return live, singles, single_obs, totals[live].tolist(), [t] * live.size
 
-    def _run_singles(self, gen: _Generation, batch, rows: list[int], envs: list, obs: list, totals: list[float]) -> None:
+    def _run_singles(self, gen: _Generation, batch, rows: list[int], envs: list, obs: list, totals: list[float], elapsed: list[int]) -> None:
         """Play ``rows`` to their ends on their single envs ``envs`` from ``obs``, in lockstep.
 
-        With more than :data:`PER_ROW` rows left, one batched network pass per step; with fewer,
-        each row's own :meth:`Network.activate` (the same floats, cheaper for a few rows).
+        ``elapsed[i]``: the steps row ``rows[i]``'s episode has run. With more than
+        :data:`PER_ROW` rows left, one batched network pass per step; with fewer, each row's
+        network runs in plain Python floats (:func:`_activate_rows`). Envs whose wrappers are
+        only Gymnasium's checks and time limit are stepped unwrapped, the time limit counted
+        here: the same values, without the wrappers' cost per step.
         """
-        adapter, fitness_key, networks = self.adapter, self.task.fitness_key, gen.networks
+        adapter, fitness_key = self.adapter, self.task.fitness_key
         encode, decode = adapter.encode, adapter.decode
+        discrete = isinstance(adapter.action_space, spaces.Discrete)
+        start = adapter._start if discrete else 0
+        limit = self._limit
+        steppers = [env.unwrapped.step if self._unwrap else env.step for env in envs]
+        obs = [encode(o) for o in obs]
+        plans = [gen.networks[gen.network_of[r]]._plan for r in rows]
         net, computed = None, []  # the batch over `computed` rows, remade when half have ended
         while rows:
             if len(rows) > PER_ROW:
                 if net is None or len(rows) <= len(computed) // 2:
                     computed = list(rows)
                     net = batch.select(gen.network_of[computed])
-                    position = {r: i for i, r in enumerate(computed)}
+                    position = [0] * gen.N
+                    for i, r in enumerate(computed):
+                        position[r] = i
                 x = np.zeros((len(computed), 1, adapter.n_inputs))
-                for r, o in zip(rows, obs):
-                    x[position[r], 0] = encode(o)
-                out = net.activate(x)[:, 0, :]
-                outputs = [out[position[r]] for r in rows]
+                x[[position[r] for r in rows], 0] = obs
+                out = net.activate(x)[[position[r] for r in rows], 0, :]
             else:
-                outputs = [networks[gen.network_of[r]].activate(encode(o)) for r, o in zip(rows, obs)]
-            keep_rows, keep_envs, keep_obs, keep_totals = [], [], [], []
-            for r, env, y, total in zip(rows, envs, outputs, totals):
-                o, reward, terminated, truncated, info = env.step(decode(y))
-                total += float(reward)
+                out = _activate_rows(plans, obs, batch.hidden_activation, batch.output_activation)
+            actions = (out.argmax(axis=1) + start).tolist() if discrete else [decode(y) for y in out]
+            keep = []
+            for i, (r, step, a) in enumerate(zip(rows, steppers, actions)):
+                o, reward, terminated, truncated, info = step(a)
+                totals[i] += float(reward)
+                elapsed[i] += 1
                 gen.steps += 1
+                if limit is not None and elapsed[i] >= limit:
+                    truncated = True  # as TimeLimit
                 if terminated or truncated:
                     if fitness_key is None:
-                        gen.fitness[r] = total
+                        gen.fitness[r] = totals[i]
                     elif fitness_key not in info:
                         raise _missing_key(fitness_key, info, self._where)
                     else:
                         gen.fitness[r] = float(info[fitness_key])
                 else:
-                    keep_rows.append(r)
-                    keep_envs.append(env)
-                    keep_obs.append(o)
-                    keep_totals.append(total)
-            rows, envs, obs, totals = keep_rows, keep_envs, keep_obs, keep_totals
+                    obs[i] = encode(o)
+                    keep.append(i)
+            if len(keep) < len(rows):
+                rows, steppers, obs, totals, elapsed, plans = (
+                    [seq[i] for i in keep] for seq in (rows, steppers, obs, totals, elapsed, plans)
+                )
 
     # --------------------------------------------------------------------- envs
     def _vector_env(self, n: int):

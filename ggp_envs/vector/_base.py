@@ -3,8 +3,9 @@
 A batched game subclasses :class:`GameVectorEnv` and writes only its rules over arrays:
 ``_reset_envs(idx)`` (start new episodes in the sub-envs ``idx``), ``_advance(actions, idx)``
 (one step of every sub-env; the sub-envs ``idx`` ended on the previous step and are reset
-instead of stepped), ``_observe()``, ``_info_values()`` and ``_load_template(i)`` (copy sub-env
-``i`` into the single env used for drawing).
+instead of stepped), ``_observe()``, ``_info_values()`` and ``_export(i, env)`` (copy sub-env
+``i``'s whole state, its random generator included, into a single env: for drawing, and for
+:meth:`GameVectorEnv.export`, which lets a long episode go on in a single env).
 
 Parity with the single envs is the contract: sub-env ``i`` seeded with ``s`` draws the same
 random numbers, in the same order, as ``gym.make(id)`` reset with ``seed=s``, and computes the
@@ -43,6 +44,7 @@ class UniformStreams:
     ``keep`` past values stay readable before ``cur`` after a refill (Flappy Bird's pipe queue is
     the last values drawn). :meth:`ensure` tops rows up before a step could run out;
     ``on_refill(i)`` is called whenever row ``i`` changed (to update tables derived from it).
+    :meth:`generator_at` gives a generator at row ``i``'s next draw (to hand a sub-env to a single env).
     """
 
     def __init__(self, num_envs: int, size: int, keep: int = 0, on_refill=None, on_copy=None):
@@ -54,6 +56,10 @@ class UniformStreams:
         self.gens: list[np.random.Generator | dict | None] = [None] * num_envs
         self.buf = np.zeros((num_envs, size))
         self.cur = np.full(num_envs, size, dtype=np.int64)
+        # Where each row's generator started (its state before the first draw) and the number
+        # of that first draw in column 0 of the row (negative while the `keep` history is filler).
+        self.start_states: list[dict | None] = [None] * num_envs
+        self.origin = np.zeros(num_envs, dtype=np.int64)
         self.refills = 0  # rows topped up so far (for tests and tuning)
         # Many sub-envs are often seeded alike (a generation's candidates share K seeds): a seed's
         # freshly drawn row is reused while its source row is unchanged (same version).
@@ -69,12 +75,16 @@ class UniformStreams:
             self.gens[i] = state  # made into a Generator only if this row is ever refilled
             self.buf[i] = self.buf[src]
             self.cur[i] = self.keep
+            self.start_states[i] = self.start_states[src]
+            self.origin[i] = -self.keep
             if self.on_copy is not None:
                 self.on_copy(src, i)
             elif self.on_refill is not None:
                 self.on_refill(i)
             return
         gen = self.gens[i] = seeding.np_random(seed)[0]
+        self.start_states[i] = gen.bit_generator.state
+        self.origin[i] = -self.keep
         self.buf[i, : self.keep] = 0.5  # no history yet: any valid draw
         self.buf[i, self.keep :] = gen.random(self.size - self.keep)
         self.cur[i] = self.keep
@@ -99,10 +109,18 @@ class UniformStreams:
                 gen.bit_generator.state = state
             self.buf[i, rest.size :] = gen.random(self.size - rest.size)
             self.cur[i] = self.keep
+            self.origin[i] += c - self.keep
             self.refills += 1
             self._version[i] += 1
             if self.on_refill is not None:
                 self.on_refill(i)
+
+    def generator_at(self, i: int) -> np.random.Generator:
+        """A new generator that returns what row ``i`` would draw next (``buf[i, cur[i]]`` first, then on)."""
+        gen = np.random.Generator(np.random.PCG64())
+        gen.bit_generator.state = self.start_states[i]
+        gen.bit_generator.advance(int(self.origin[i] + self.cur[i]))  # random() takes one 64-bit output
+        return gen
 
     def take(self, idx: np.ndarray) -> np.ndarray:
         """The next draw of each sub-env in ``idx`` (distinct indices), advancing them."""
@@ -137,6 +155,7 @@ class GameVectorEnv(VectorEnv):
         self.render_mode = render_mode
         # The single env checks the game's arguments, gives the spaces and draws the frames.
         self.template = self.single_env_class(render_mode=render_mode, **game_kwargs)
+        self._game_args = tuple(game_kwargs)
         self.metadata = dict(self.metadata, render_fps=self.template.metadata["render_fps"])
         self.single_observation_space = self.template.observation_space
         self.single_action_space = self.template.action_space
@@ -168,8 +187,11 @@ class GameVectorEnv(VectorEnv):
     def _info_values(self) -> tuple[np.ndarray, ...]:  # pragma: no cover - every game overrides it
         raise NotImplementedError
 
-    def _load_template(self, i: int) -> None:  # pragma: no cover - games that render override it
+    def _export(self, i: int, env: GameEnv) -> None:  # pragma: no cover - every game overrides it
         raise NotImplementedError
+
+    def _load_template(self, i: int) -> None:
+        self._export(i, self.template)
 
     # ------------------------------------------------------------------- gym API
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
@@ -270,6 +292,33 @@ class GameVectorEnv(VectorEnv):
             f"invalid actions {actions!r} for {type(self).__name__}: expected an integer array of shape "
             f"({self.num_envs},) with every entry in Discrete({n}): {names}"
         )
+
+    # ------------------------------------------------------------------ hand-off
+    @classmethod
+    def supports_export(cls) -> bool:
+        """Whether this game implements :meth:`export`."""
+        return cls._export is not GameVectorEnv._export
+
+    def export(self, i: int, env: GameEnv) -> int:
+        """Put sub-env ``i``'s whole state into the single env ``env``; return its episode's steps so far.
+
+        ``env`` must be an unwrapped ``single_env_class`` made with this vector env's arguments
+        (``gym.make(id, ...).unwrapped``). From then on ``env.step`` gives what sub-env ``i``
+        would give for the same actions, bit for bit, its random draws included (the vector env
+        itself is left as it was). For the time limit of the registered id, add the returned
+        count of steps to those ``env`` takes. Sub-env ``i``'s episode must not have ended.
+        """
+        if type(env) is not self.single_env_class:
+            raise TypeError(f"export needs an unwrapped {self.single_env_class.__name__} (gym.make(...).unwrapped), got {type(env).__name__}")
+        i = check_range("i", i, 0, self.num_envs - 1, integer=True)
+        if not self._started or self._needs_reset[i]:
+            raise ValueError(f"sub-env {i} has no episode going on (reset it first, or it ended on the last step)")
+        differ = [k for k in self._game_args if getattr(env, k) != getattr(self.template, k)]
+        if differ:
+            raise ValueError(f"export: the single env's {', '.join(differ)} differ from this vector env's")
+        self._export(i, env)
+        env._ended_warned = False
+        return int(self._elapsed[i])
 
     # ----------------------------------------------------------------- rendering
     def render(self) -> tuple[np.ndarray, ...] | None:

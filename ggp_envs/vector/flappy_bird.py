@@ -203,15 +203,18 @@ class FlappyBirdVectorEnv(GameVectorEnv):
         return (self._score,)
 
     # ---------------------------------------------------------------- rendering
-    def _load_template(self, i):
-        t = self.template
+    def _export(self, i, env):
         s = self._streams
         c = int(s.cur[i]) - self._n_pipes
-        t.bird_y, t.bird_vy, t.pipe_x = self._state[:, i].tolist()
-        t.gap_tops = (self._low + self._span * s.buf[i, c : c + self._n_pipes]).tolist()
-        t.score = int(self._score[i])
-        t.passed_gap_top = float(self._low + self._span * s.buf[i, c - 1]) if t.score > 0 else None
-        t.frame = int(self._elapsed[i])
+        env.bird_y, env.bird_vy, env.pipe_x = self._state[:, i].tolist()
+        env.gap_tops = (self._low + self._span * s.buf[i, c : c + self._n_pipes]).tolist()
+        env.score = int(self._score[i])
+        env.passed_gap_top = float(self._low + self._span * s.buf[i, c - 1]) if env.score > 0 else None
+        env.frame = int(self._elapsed[i])
+        env.done = False
+        if env is not self.template:  # drawing needs no generator
+            env.np_random = s.generator_at(i)
+        env._obs = env._observation()
 
 
 _START = np.array([START_Y, 0.0, float(FIRST_PIPE_X)])  # bird y, velocity, next pipe x at reset

@@ -266,8 +266,25 @@ class PongVectorEnv(GameVectorEnv):
     def _info_values(self):
         return (self._score_left, self._score_right)
 
-    # ---------------------------------------------------------------- rendering
-    def _load_template(self, i):
-        r = self.template.rules
-        r.ly, r.ry, r.bx, r.by = float(self._ly[i]), float(self._ry[i]), float(self._bx[i]), float(self._by[i])
+    # ------------------------------------------------------------------ hand-off
+    def _export(self, i, env):
+        r = env.rules
+        r.ly, r.ry, r.lv, r.rv = float(self._ly[i]), float(self._ry[i]), float(self._lv[i]), float(self._rv[i])
+        r.bx, r.by, r.vx, r.vy = float(self._bx[i]), float(self._by[i]), float(self._vx[i]), float(self._vy[i])
+        r.speed = float(self._speed[i])
+        r.hits = int(self._hits[i])
         r.score_left, r.score_right = int(self._score_left[i]), int(self._score_right[i])
+        r.frame = int(self._elapsed[i])
+        # The rings are in step: the single env's slot _i is the vector env's _slot.
+        c = env.computer
+        c._seen_y = self._seen_y[:, i].tolist()
+        c._seen_vx = self._seen_vx[:, i].tolist()
+        c._i = self._slot
+        c._coming = bool(self._coming[i])
+        c._aim = float(self._aim[i])
+        env._over = False
+        env._last = (r.observe(0), {"score": r.score_left, "opponent_score": r.score_right})
+        if env is not self.template:  # drawing needs no generator
+            gen = np.random.Generator(np.random.PCG64())
+            gen.bit_generator.state = self._gens[i].bit_generator.state
+            env.np_random = r.rng = gen

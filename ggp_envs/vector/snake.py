@@ -9,6 +9,8 @@ all the sub-envs that need food at once, with each sub-env's own draws.
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 
 from ggp_envs.snake import _DIRS, SnakeEnv
@@ -319,15 +321,20 @@ class SnakeVectorEnv(GameVectorEnv):
     def _info_values(self):
         return (self._score, self._length)
 
-    # ---------------------------------------------------------------- rendering
-    def _load_template(self, i):
-        t = self.template
+    # ------------------------------------------------------------------ hand-off
+    def _export(self, i, env):
         base = int(self._base[i])
         slots = (int(self._tail_slot[i]) + np.arange(int(self._length[i]))) & (self._ring - 1)
-        t.body.clear()
-        t.body.extend((self._body[i, slots] - base).tolist())
-        t.heading = int(self._heading[i])
-        t.head_x, t.head_y = int(self._head_x[i]), int(self._head_y[i])
+        env.body = deque((self._body[i, slots] - base).tolist())
+        env.occupied = bytearray(self._occ[i].tobytes())  # bool bytes: 1 = wall or body
+        env.heading = int(self._heading[i])
+        env.head_x, env.head_y = int(self._head_x[i]), int(self._head_y[i])
         food = int(self._food[i])
-        t._set_food(food - base if food >= 0 else -1)
-        t.score = int(self._score[i])
+        env._set_food(food - base if food >= 0 else -1)
+        env.score = int(self._score[i])
+        env.steps_since_food = int(self._hungry[i])
+        env._done = (False, False)
+        env._over = False
+        if env is not self.template:  # drawing needs no generator
+            env.np_random = self._streams.generator_at(i)
+        env._last_obs = env._obs()

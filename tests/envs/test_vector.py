@@ -411,3 +411,78 @@ def test_docstring_examples_run(module, vector_entry_points):
     for t in tests:
         runner.run(t)
     assert runner.failures == 0
+
+
+# ----------------------------------------------------------------------------- hand-off
+EXPORT_POLICIES = {
+    "ggp/FlappyBird-v0": scripted(flappy_heuristic),
+    "ggp/Pong-v0": pong_tracker,
+    "ggp/Snake-v0": scripted(snake_heuristic),
+}
+# Snake starves after 9 steps, so some hand-offs end by starvation (checks the hunger counter).
+EXPORT_KWARGS = {
+    "ggp/FlappyBird-v0": {},
+    "ggp/Pong-v0": {"target_score": 3, "computer_error": 2.0},
+    "ggp/Snake-v0": {"grid_size": 6, "starvation_factor": 0.25},
+}
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_export_hands_a_sub_env_to_a_single_env_that_goes_on_exactly(env_id, monkeypatch):
+    # Sub-envs (two seeded alike, small look-ahead buffers so they refill) are handed over at
+    # several times; each single env, stepped with the sub-env's actions, must give the same
+    # observations, rewards, flags and info until that episode ends, and the returned step count
+    # plus its own steps must be where the time limit cuts the sub-env.
+    if hasattr(CLASSES[env_id], "stream_size"):
+        monkeypatch.setattr(CLASSES[env_id], "stream_size", 16 if env_id == "ggp/FlappyBird-v0" else 4)
+    kwargs, limit = EXPORT_KWARGS[env_id], 700
+    policy = EXPORT_POLICIES[env_id]
+    vec = CLASSES[env_id](num_envs=4, max_episode_steps=limit, **kwargs)
+    obs, _ = vec.reset(seed=[3, 3, 8, 5])
+    handed = {"rewarded": 0, "ended": 0, "truncated": 0}
+    for t in range(900):
+        actions = policy(obs)
+        if t in (0, 37, 160, 420):
+            singles = {}
+            for i in range(4):
+                if vec._needs_reset[i]:
+                    continue
+                env = gym.make(env_id, **kwargs).unwrapped
+                env.reset(seed=99)  # whatever it was doing is replaced
+                singles[i] = [env, vec.export(i, env)]  # [the env, the sub-env's steps at the hand-off]
+        obs, reward, terminated, truncated, info = vec.step(actions)
+        for i, entry in list(singles.items()):
+            env = entry[0]
+            o, r, te, tr, inf = env.step(int(actions[i]))
+            entry[1] += 1
+            tr = tr or entry[1] >= limit
+            assert obs[i].tobytes() == o.tobytes(), (t, i)
+            assert (reward[i], terminated[i], truncated[i]) == (r, te, tr), (t, i)
+            assert all(info[k][i] == inf[k] for k in vec.info_keys)
+            handed["rewarded"] += r > 0
+            if te or tr:
+                handed["ended"] += 1
+                handed["truncated"] += tr
+                del singles[i]
+    assert handed["rewarded"] >= 5 and handed["ended"] >= 4
+    if hasattr(vec, "_streams"):
+        assert vec._streams.refills >= 2
+
+
+def test_export_rejects_a_foreign_env_an_ended_sub_env_and_other_arguments():
+    vec = FlappyBirdVectorEnv(num_envs=2)
+    with pytest.raises(ValueError, match="no episode"):
+        vec.export(0, gym.make("ggp/FlappyBird-v0").unwrapped)
+    vec.reset(seed=0)
+    with pytest.raises(TypeError, match="unwrapped FlappyBirdEnv"):
+        vec.export(0, gym.make("ggp/FlappyBird-v0"))
+    with pytest.raises(ValueError, match="gap_size"):
+        vec.export(0, gym.make("ggp/FlappyBird-v0", gap_size=120.0).unwrapped)
+    with pytest.raises(ValueError, match="invalid i=2"):
+        vec.export(2, gym.make("ggp/FlappyBird-v0").unwrapped)
+    for _ in range(200):
+        _, _, terminated, _, _ = vec.step(np.zeros(2, dtype=np.int64))
+        if terminated[0]:
+            break
+    with pytest.raises(ValueError, match="ended on the last step"):
+        vec.export(0, gym.make("ggp/FlappyBird-v0").unwrapped)
