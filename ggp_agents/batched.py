@@ -89,6 +89,18 @@ def exact_vector_class(env_id: str):
     return cls if isinstance(cls, type) and issubclass(cls, GameVectorEnv) else None
 
 
+def _argmax0(out: np.ndarray) -> np.ndarray:
+    """``out.argmax(axis=0)`` for outputs ``(n_outputs, R)``: the first largest, or the first NaN."""
+    if out.shape[0] > 8 or np.isnan(out).any():
+        return out.argmax(axis=0)
+    best, index = out[0], np.zeros(out.shape[1], dtype=np.int64)
+    for k in range(1, out.shape[0]):
+        better = out[k] > best  # strictly: a tie keeps the first
+        index[better] = k
+        best = np.maximum(best, out[k])
+    return index
+
+
 def _plain_time_limit(env) -> tuple[bool, int | None]:
     """``(True, max_episode_steps or None)`` if ``env``'s wrappers are only Gymnasium's checks and time limit.
 
@@ -281,19 +293,18 @@ class BatchedBackend:
         actions = np.full(N, start, dtype=np.int64)  # rows not computed keep a valid action
         t = 0
         while n_live > self.tail:
-            x = obs.reshape(N, n_in).astype(np.float64)  # SpaceAdapter.encode, row by row
+            V = obs.reshape(N, n_in).T  # feature-major; float32 values, as SpaceAdapter.encode gives them
             if computed is None:
-                out = net.activate(x.reshape(gen.P, gen.K, n_in)).reshape(N, -1)
-                np.add(out.argmax(axis=1), start, out=actions)
+                np.add(_argmax0(net.activate_columns(V, gen.K)), start, out=actions)
             else:
-                out = net.activate(x[computed, None, :]).reshape(computed.size, -1)
-                actions[computed] = out.argmax(axis=1) + start
+                actions[computed] = _argmax0(net.activate_columns(V[:, computed], 1)) + start
             if not self._exports:
                 if t == history.shape[0]:
                     history = np.concatenate([history, np.empty_like(history)])
                 history[t] = actions
             t += 1
-            obs, reward, terminated, truncated, info = envs.step(actions)
+            # actions in range by construction; finished rows are ignored, so not reset
+            obs, reward, terminated, truncated = envs._step(actions, autoreset=False)
             totals += reward  # the same float64 additions as run_episode's for the rows alive
             gen.steps += n_live
             ended = alive & (terminated | truncated)
@@ -302,6 +313,7 @@ class BatchedBackend:
                 if fitness_key is None:
                     gen.fitness[ended] = totals[ended]
                 else:
+                    info = envs._info()
                     mask = info.get("_" + fitness_key)
                     if fitness_key not in info or mask is None or not np.all(mask[ended]):
                         raise _missing_key(fitness_key, [k for k in info if not k.startswith("_")], self._where)

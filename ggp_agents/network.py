@@ -306,20 +306,46 @@ class NetworkBatch:
         X = np.asarray(X, dtype=np.float64)
         if X.ndim != 3 or X.shape[0] != self.P or X.shape[2] != self.n_inputs:
             raise ValueError(f"NetworkBatch.activate takes inputs of shape ({self.P}, B, {self.n_inputs}); got {X.shape}")
-        hidden = ACTIVATIONS[self.hidden_activation]
         P, B = X.shape[:2]
-        R = P * B  # rows: network p, input b is row p * B + b
+        v = np.empty((self.n_inputs + sum(self.sizes), P * B))  # row p * B + b: network p, input b
+        v[: self.n_inputs] = X.reshape(P * B, self.n_inputs).T
+        return self._forward(v, B).T.reshape(P, B, self.n_outputs)
+
+    def activate_columns(self, V, B: int) -> np.ndarray:
+        """:meth:`activate` with inputs and outputs feature-major: ``V`` of shape ``(n_inputs, P * B)``
+        (column ``p * B + b``: network ``p``, input ``b``) gives outputs ``(n_outputs, P * B)``.
+
+        The same floats as :meth:`activate`, without transposing the inputs and outputs.
+        """
+        V = np.asarray(V)
+        if V.shape != (self.n_inputs, self.P * B):
+            raise ValueError(f"NetworkBatch.activate_columns takes inputs of shape ({self.n_inputs}, {self.P * B}); got {V.shape}")
+        v = np.empty((self.n_inputs + sum(self.sizes), self.P * B))
+        v[: self.n_inputs] = V
+        return self._forward(v, B)
+
+    def _forward(self, v: np.ndarray, B: int) -> np.ndarray:
+        """Fill the node rows of ``v`` (inputs in its first rows) layer by layer; the outputs ``(n_outputs, R)``."""
+        hidden = ACTIVATIONS[self.hidden_activation]
         biases, weights = self._layout(B)
-        v = np.empty((self.n_inputs + sum(self.sizes), R))
-        v[: self.n_inputs] = X.reshape(R, self.n_inputs).T
+        R = v.shape[1]
         last = len(self.weights) - 1
         for l, (start, size, b0, cols, wt) in enumerate(zip(self._starts, self.sizes, biases, self._cols, weights)):
-            terms = v[cols][:, None, :] * wt  # every value * weight product of the layer, rounded once each
-            out = b0.copy()
-            for term in terms:  # then added column by column in increasing order, as Network.activate sums
-                out += term
+            if size * R > 1:
+                # Every value * weight product of the layer, rounded once each, after the bias; then
+                # one sum over the first axis, which numpy adds in order, term after term, since
+                # it is not the fast axis (pairwise summation is used only along the fast axis):
+                # the order of Network.activate (module docstring; tests/agents/test_batched.py).
+                terms = np.empty((len(cols) + 1, size, R))
+                terms[0] = b0
+                np.multiply(v[cols][:, None, :], wt, out=terms[1:])
+                out = np.add.reduce(terms, axis=0)
+            else:  # one value: the first axis would be the fast one, so add term by term
+                out = b0.copy()
+                for term in v[cols][:, None, :] * wt:
+                    out += term
             if l == last:
-                return ACTIVATIONS[self.output_activation](out).T.reshape(P, B, size)
+                return ACTIVATIONS[self.output_activation](out)
             v[start : start + size] = hidden(out)
         raise AssertionError("unreachable")
 

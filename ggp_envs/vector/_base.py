@@ -28,6 +28,8 @@ from ggp_envs._base import GameEnv, check_range
 __all__ = ["GameVectorEnv", "UniformStreams", "default_max_steps"]
 
 _MAX_ENVS = 1 << 24
+_NONE = np.zeros(0, dtype=np.intp)
+_NONE.flags.writeable = False
 
 
 def default_max_steps(env_id: str) -> int | None:
@@ -51,7 +53,7 @@ class UniformStreams:
         self.size = size
         self.keep = keep
         self.on_refill = on_refill
-        self.on_copy = on_copy  # on_copy(src, dst): row dst now equals row src (copy derived tables)
+        self.on_copy = on_copy  # on_copy(src, dst): rows dst (an index or index array) now equal row src
         # a Generator, or the state of one not made yet (a row copied from a like-seeded row)
         self.gens: list[np.random.Generator | dict | None] = [None] * num_envs
         self.buf = np.zeros((num_envs, size))
@@ -94,6 +96,34 @@ class UniformStreams:
             self._seeded[seed] = (i, int(self._version[i]), gen.bit_generator.state)
         if self.on_refill is not None:
             self.on_refill(i)
+
+    def seed_many(self, idx: list[int], seeds: list[int | None]) -> None:
+        """:meth:`seed` for each pair, with the rows seeded alike copied together in one operation."""
+        groups: dict[int, list[int]] = {}
+        for i, seed in zip(idx, seeds):
+            if seed is None:
+                self.seed(i, None)
+            else:
+                groups.setdefault(seed, []).append(i)
+        for seed, rows in groups.items():
+            src = rows[0]
+            self.seed(src, seed)
+            if len(rows) == 1:
+                continue
+            dst = np.asarray(rows[1:])
+            state = self._seeded[seed][2]  # the generator after row src's draws (see seed)
+            self._version[dst] += 1
+            for i in rows[1:]:
+                self.gens[i] = state
+                self.start_states[i] = self.start_states[src]
+            self.buf[dst] = self.buf[src]
+            self.cur[dst] = self.keep
+            self.origin[dst] = -self.keep
+            if self.on_copy is not None:
+                self.on_copy(src, dst)
+            elif self.on_refill is not None:
+                for i in rows[1:]:
+                    self.on_refill(i)
 
     def ensure(self, idx: np.ndarray, need: int) -> None:
         """Make at least ``need`` draws readable for each sub-env in ``idx``."""
@@ -172,6 +202,10 @@ class GameVectorEnv(VectorEnv):
     def _seed_env(self, i: int, seed: int | None) -> None:  # pragma: no cover - every game overrides it
         raise NotImplementedError
 
+    def _seed_envs(self, idx: list[int], seeds: list[int | None]) -> None:
+        for i, seed in zip(idx, seeds):
+            self._seed_env(i, seed)
+
     def _has_generator(self, i: int) -> bool:  # pragma: no cover - every game overrides it
         raise NotImplementedError
 
@@ -225,9 +259,8 @@ class GameVectorEnv(VectorEnv):
             if not self._started and not mask.all():
                 raise ValueError("the first reset must reset every sub-env: leave out options['reset_mask']")
             idx = np.flatnonzero(mask)
-        for i in idx.tolist():
-            if seeds[i] is not None or not self._has_generator(i):
-                self._seed_env(i, seeds[i])
+        todo = [i for i in idx.tolist() if seeds[i] is not None or not self._has_generator(i)]
+        self._seed_envs(todo, [seeds[i] for i in todo])
         self._reset_envs(idx)
         self._elapsed[idx] = 0
         self._needs_reset[idx] = False
@@ -250,8 +283,18 @@ class GameVectorEnv(VectorEnv):
         """
         if not self._started:
             raise RuntimeError(f"{type(self).__name__}: call reset() before step()")
-        a = self._check_actions(actions)
-        idx = np.flatnonzero(self._needs_reset)
+        return (*self._step(self._check_actions(actions)), self._info())
+
+    def _step(self, a: np.ndarray, autoreset: bool = True):
+        """:meth:`step` for checked actions (int64, shape ``(num_envs,)``, in range), without the info.
+
+        ``(obs, reward, terminated, truncated)``; ``_info()`` gives the info. For callers that
+        make their actions themselves and read the info rarely (ggp_agents' batched backend).
+        ``autoreset=False`` steps the sub-envs that ended on as they are instead of resetting
+        them, for a caller that ignores them until its next ``reset`` (what they return is then
+        meaningless).
+        """
+        idx = np.flatnonzero(self._needs_reset) if autoreset else _NONE
         reward, terminated, truncated = self._advance(a, idx)
         elapsed = self._elapsed
         elapsed += 1
@@ -269,7 +312,7 @@ class GameVectorEnv(VectorEnv):
         if idx.size:
             truncated[idx] = False
         self._needs_reset = terminated | truncated
-        return self._observe(), reward, terminated, truncated, self._info()
+        return self._observe(), reward, terminated, truncated
 
     def _info(self) -> dict:
         """Every sub-env's info (as ``SyncVectorEnv`` batches it); the ``_key`` masks are all True, read-only."""

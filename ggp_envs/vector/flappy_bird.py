@@ -61,7 +61,7 @@ class FlappyBirdVectorEnv(GameVectorEnv):
     single_env_class = FlappyBirdEnv
     env_id = "ggp/FlappyBird-v0"
     info_keys = ("score",)
-    stream_size = 512  #: doubles drawn ahead per sub-env (the pipe table adds 48 bytes per draw)
+    stream_size = 128  #: doubles drawn ahead per sub-env (the pipe table adds 48 bytes per draw; a reset copies it)
 
     def __init__(
         self,
@@ -127,6 +127,9 @@ class FlappyBirdVectorEnv(GameVectorEnv):
 
     def _seed_env(self, i, seed):
         self._streams.seed(i, seed)
+
+    def _seed_envs(self, idx, seeds):
+        self._streams.seed_many(idx, seeds)
 
     def _has_generator(self, i):
         return self._streams.gens[i] is not None

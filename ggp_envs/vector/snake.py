@@ -141,6 +141,9 @@ class SnakeVectorEnv(GameVectorEnv):
     def _seed_env(self, i, seed):
         self._streams.seed(i, seed)
 
+    def _seed_envs(self, idx, seeds):
+        self._streams.seed_many(idx, seeds)
+
     def _has_generator(self, i):
         return self._streams.gens[i] is not None
 
