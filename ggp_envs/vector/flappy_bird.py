@@ -110,6 +110,7 @@ class FlappyBirdVectorEnv(GameVectorEnv):
         # The observation, transposed: one row per entry (the pipe rows change only with the
         # pipes). Returned as a transposed copy, (num_envs, 8) in Fortran order, as CartPole's.
         self._obs = np.zeros((8, n), dtype=np.float32)
+        self._dx2_row = np.empty(n)
 
     # -------------------------------------------------------------------- rules
     def _tabulate(self, i):
@@ -188,18 +189,13 @@ class FlappyBirdVectorEnv(GameVectorEnv):
 
     def _observe(self):
         o = self._obs
-        y, vy, x = self._state
-        v = y / GROUND_Y
-        np.maximum(v, 0.0, out=v)
-        np.minimum(v, 1.0, out=o[0])
-        v = vy / VELOCITY_SCALE
-        np.maximum(v, -1.0, out=v)
-        np.minimum(v, 1.0, out=o[1])
-        dx1 = x - BIRD_X
-        dx1 /= WIDTH
-        dx2 = dx1 + self._dx2
-        np.minimum(dx1, 1.0, out=o[2])
-        np.minimum(dx2, 1.0, out=o[5])
+        # bird_y, bird_vy and pipe1_dx as the single env computes them: (value - offset) / scale
+        v = self._state - _OBS_OFFSET
+        v /= _OBS_SCALE
+        np.add(v[2], self._dx2, out=self._dx2_row)  # pipe2_dx, from the unclipped pipe1_dx
+        np.minimum(self._dx2_row, 1.0, out=o[5])
+        np.maximum(v, _OBS_LOW, out=v)
+        np.minimum(v, 1.0, out=o[:3])
         return o.copy().T
 
     def _info_values(self):
@@ -220,5 +216,10 @@ class FlappyBirdVectorEnv(GameVectorEnv):
         env._obs = env._observation()
 
 
-_START = np.array([START_Y, 0.0, float(FIRST_PIPE_X)])  # bird y, velocity, next pipe x at reset
+_START = np.array([START_Y, 0.0, float(FIRST_PIPE_X)])
+# Observation rows 0-2 from the state rows: (y - 0) / 400, (vy - 0) / 20, (x - 60) / 288, then
+# clipped below at 0, -1 and not at all, and above at 1.
+_OBS_OFFSET = np.array([[0.0], [0.0], [float(BIRD_X)]])
+_OBS_SCALE = np.array([[float(GROUND_Y)], [VELOCITY_SCALE], [float(WIDTH)]])
+_OBS_LOW = np.array([[0.0], [-1.0], [-np.inf]])  # bird y, velocity, next pipe x at reset
 _REWARDS = np.array([ALIVE_REWARD, DEATH_REWARD])  # by death
