@@ -39,12 +39,21 @@ __all__ = ["ACTIVATIONS", "Network", "NetworkBatch", "stack"]
 # Sigmoids are written through tanh, 1 / (1 + exp(-z)) = (1 + tanh(z / 2)) / 2: the same function,
 # with no overflow for large |z| and no clipping (np.clip costs more than the rest on small arrays).
 def _neat_sigmoid(x):
-    # The NEAT paper's steepened sigmoid 1 / (1 + exp(-4.9 x)).
-    return 0.5 + 0.5 * np.tanh(2.45 * x)
+    # The NEAT paper's steepened sigmoid 1 / (1 + exp(-4.9 x)), as 0.5 + 0.5 * tanh(2.45 x) in
+    # place on one new array (the same roundings, fewer allocations).
+    y = np.asarray(np.multiply(x, 2.45))  # (a 0-d array for a number)
+    np.tanh(y, out=y)
+    y *= 0.5
+    y += 0.5
+    return y
 
 
 def _sigmoid(x):
-    return 0.5 + 0.5 * np.tanh(0.5 * x)
+    y = np.asarray(np.multiply(x, 0.5))
+    np.tanh(y, out=y)
+    y *= 0.5
+    y += 0.5
+    return y
 
 
 #: Activation functions by name. ``neat_sigmoid`` is the NEAT paper's slope-4.9 sigmoid.
@@ -271,7 +280,8 @@ class NetworkBatch:
         self._wt = []  # per layer: their weights, (n_cols, size, P)
         for w in self.weights:
             cols = np.flatnonzero(np.any(w != 0, axis=(0, 2)))
-            self._cols.append(cols.tolist())
+            # a slice where the columns are consecutive (a view, not a copy, of the values)
+            self._cols.append(slice(int(cols[0]), int(cols[-1]) + 1) if cols.size and cols[-1] - cols[0] + 1 == cols.size else cols.tolist())
             self._wt.append(np.ascontiguousarray(w[:, cols, :].transpose(1, 2, 0)))
         self._expanded = {}  # B -> (biases, weights) repeated B times along the row axis
 
@@ -336,7 +346,7 @@ class NetworkBatch:
                 # one sum over the first axis, which numpy adds in order, term after term, since
                 # it is not the fast axis (pairwise summation is used only along the fast axis):
                 # the order of Network.activate (module docstring; tests/agents/test_batched.py).
-                terms = np.empty((len(cols) + 1, size, R))
+                terms = np.empty((len(wt) + 1, size, R))
                 terms[0] = b0
                 np.multiply(v[cols][:, None, :], wt, out=terms[1:])
                 out = np.add.reduce(terms, axis=0)
