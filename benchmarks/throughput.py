@@ -17,11 +17,14 @@ Three runs in one process, one after another:
   Each genome plays the same seeds as ours (:func:`ggp_agents.trainer.generation_seeds`), the
   action is the argmax of its outputs, an episode is cut at 10,000 steps (ours' limit).
 
-Per run: env steps, the seconds spent evaluating (``eval steps/s``: for ours, the backend's
-``evaluate`` given compiled networks; for neat-python, its eval function, which builds each
-network too) and over the whole loop (``train steps/s``: ask, compile, evaluate, tell). With
-``--warmup G`` our NEAT first evolves G untimed generations (on the batched backend), so the
-figures are those of a later stage of training (longer episodes); neat-python starts fresh.
+Per run: env steps, the seconds spent evaluating (``eval steps/s``: building every network
+from its genome and playing the episodes; for ours, ``strategy.network`` and the backend's
+``evaluate``; for neat-python, its eval function) and over the whole loop (``train steps/s``:
+ask, compile, evaluate, tell). The default 8 generations are the start of training (short
+episodes, many at once); ``--generations 120`` covers a whole run to Flappy Bird's threshold,
+whose last generations are a few long episodes (thousands of steps each, one after another).
+With ``--warmup G`` our NEAT first evolves G untimed generations (on the batched backend), so
+the figures are those of a later stage; neat-python starts fresh.
 The raw speed of each vector env without a network, at 1,024 sub-envs, is measured by
 ``benchmarks/vector_envs.py``.
 """
@@ -90,9 +93,10 @@ def run_ours(name: str, backend, generations: int, warmup: int, pop_size: int, e
     steps, eval_seconds, fitnesses = 0, 0.0, []
     start = time.perf_counter()
     for _ in range(generations):
-        networks = [strategy.network(c) for c in strategy.ask()]
+        candidates = strategy.ask()
         seeds = generation_seeds(seed, strategy.generation, episodes)
-        t = time.perf_counter()
+        t = time.perf_counter()  # building the networks counts, as in neat-python's eval function
+        networks = [strategy.network(c) for c in candidates]
         result = backend.evaluate(networks, seeds)
         eval_seconds += time.perf_counter() - t
         steps += result.steps

@@ -7,23 +7,25 @@ generation of P networks and K seeds it plays all P * K episodes at once:
 
 1. **Vector phase.** One vector env of P * K sub-envs; sub-env ``r = p * K + k`` plays network
    ``p`` from ``reset(seed=seeds[k])``. Each step makes one forward pass of a
-   :class:`~ggp_agents.network.NetworkBatch` over all P networks (inputs shaped ``(P, K, n_in)``)
-   and one ``step`` of the vector env. A sub-env whose episode ends is masked from then on: the
-   next step is Gymnasium's next-step autoreset, which it ignores, and it never counts a second
+   :class:`~ggp_agents.network.NetworkBatch` over all P networks, fed the vector env's
+   observations feature-major (:meth:`NetworkBatch.activate_columns`), and one step of the
+   vector env (its unchecked ``_step``: the actions are in range by construction). A sub-env
+   whose episode ends is masked from then on (and not autoreset); it never counts a second
    episode. When half the rows computed are finished, the batch is cut down to the live ones
    (:meth:`NetworkBatch.select`), so the network costs what the live episodes need.
 2. **Tail.** A vector env costs about the same per step whether 450 or 5 of its sub-envs are
-   still playing, so when at most ``tail`` episodes are left (a few long survivors) each moves to
-   a single env of its own: reset with its seed, the actions it took replayed (the env is
-   deterministic: the same seed and actions give the same episode; the replayed observation is
-   checked against the vector env's, bit for bit), then played to its end as
-   :func:`~ggp_agents.evaluation.run_episode` does.
+   still playing, so when at most ``tail`` episodes are left (a few long survivors) each goes on
+   in a single env of its own, given the sub-env's whole state by ``GameVectorEnv.export``
+   (random generator included), and is played to its end as
+   :func:`~ggp_agents.evaluation.run_episode` does, but unwrapped (the time limit counted here)
+   and with the networks' sums in plain Python floats, one activation call per layer for all
+   rows (:func:`_activate_rows`).
 
 Why the fitnesses are exactly the serial ones: the vector env reproduces the single env bit for
 bit (ggp's batched games are tested for parity; see ``ggp_envs.vector``); observations are the
 same float32 values, encoded to float64 as :meth:`SpaceAdapter.encode` does; the batched forward
 pass sums every node in the same order as :meth:`Network.activate` (``ggp_agents.network``); the
-argmax of the same floats is the same action; rewards are added to a float64 running total in
+argmax of the same floats is the same action (:func:`_argmax0`: the first largest); rewards are added to a float64 running total in
 step order, as ``total += float(reward)``; and a candidate's fitness is ``math.fsum`` of its K
 episode fitnesses over K, as in :func:`~ggp_agents.evaluation.evaluate_candidate`.
 
@@ -35,7 +37,9 @@ sub-envs, so no sub-env can start as ``gym.make("CartPole-v1").reset(seed=s)`` d
 env runs **on single envs in lockstep**: P * K envs made with ``gym.make`` (kept between
 generations), stepped one after another but only while their episode lasts (a
 ``SyncVectorEnv`` would keep stepping the finished ones), with the same batched network pass
-per step and per-row action decoding by the env's :class:`SpaceAdapter`.
+per step (plain-Python passes once :data:`PER_ROW` or fewer are left) and per-row action
+decoding by the env's :class:`SpaceAdapter`; unwrapped where the wrappers are only
+``gym.make``'s checks and time limit.
 
 >>> from ggp_agents.batched import BatchedBackend                   # doctest: +SKIP
 >>> backend = BatchedBackend(EnvTask("ggp/FlappyBird-v0"))          # doctest: +SKIP
@@ -55,19 +59,15 @@ from gymnasium.wrappers import OrderEnforcing, PassiveEnvChecker, TimeLimit
 from ggp_agents.evaluation import EnvTask, EvalResult, EvaluationError, FitnessKeyError, resolve_env_id
 from ggp_agents.network import ACTIVATIONS, Network, stack
 
-__all__ = ["BatchedBackend", "TAIL", "TAIL_EXPORT", "exact_vector_class"]
+__all__ = ["BatchedBackend", "TAIL", "exact_vector_class"]
 
-#: Episodes left at which the vector phase hands the survivors to single envs when they must
-#: replay their actions so far (a vector env without ``export``; see the module docstring). Low,
-#: because replaying costs: on Flappy Bird's first generations, 4 measured faster than 0, 8, 16 or 32.
-TAIL = 4
+#: Episodes left at which the vector phase hands the survivors to single envs (see the module
+#: docstring): one vector step costs about as much as this many episodes stepped one by one in
+#: Python (measured on Flappy Bird: 16 and 32 alike, 4 and 64 slower).
+TAIL = 16
 
-#: The same where the vector env hands its sub-envs over (``GameVectorEnv.export``): one vector
-#: step costs about as much as this many episodes stepped one by one in Python.
-TAIL_EXPORT = 16
-
-#: Rows on single envs at or below which each row's own ``Network.activate`` is cheaper than one
-#: batched pass (the same floats either way).
+#: Rows on single envs at or below which plain-Python network passes (:func:`_activate_rows`)
+#: are cheaper than one batched pass (the same floats either way).
 PER_ROW = 16
 
 
@@ -184,8 +184,7 @@ class BatchedBackend:
 
     ``workers`` is accepted for the common backend signature and ignored: the batched backend
     runs in one process. ``tail`` is the number of episodes left at which the vector phase hands
-    them to single envs (0: never; None: :data:`TAIL_EXPORT` where the vector env can hand its
-    sub-envs over, else :data:`TAIL`).
+    them to single envs (0: never; None: :data:`TAIL` for a vector form, else 0).
     """
 
     name = "batched"
@@ -201,12 +200,14 @@ class BatchedBackend:
         if not (isinstance(adapter.observation_space, spaces.Box) and isinstance(adapter.action_space, spaces.Discrete)):
             cls = None
         self.vector_class = cls
-        # the vector env can hand a sub-env to a single env (else the tail replays its actions)
-        self._exports = cls is not None and cls.supports_export()
-        if tail is None:
-            tail = TAIL_EXPORT if self._exports else TAIL
-        self.tail = int(tail)
+        # The tail needs a vector env that hands its sub-envs over, and single envs stepped unwrapped.
         self._unwrap, self._limit = _plain_time_limit(self.env)
+        exports = cls is not None and cls.supports_export() and self._unwrap
+        if tail is None:
+            tail = TAIL if exports else 0
+        elif tail and cls is not None and not exports:
+            raise ValueError(f"tail={tail} needs a vector env with export and a plain gym.make wrapper stack; {task.env_id} has not")
+        self.tail = int(tail)
         self._vector = None  # the vector env, remade when the generation's size changes
         self._singles = [self.env]  # single envs for the tail and for envs without a vector form
 
@@ -288,8 +289,6 @@ class BatchedBackend:
         n_live = N
         net, computed = batch, None  # computed: the rows `net` computes (None: all, as (P, K))
         n_computed = N
-        n_act = int(self.adapter.action_space.n) + start
-        history = np.empty((64, N), dtype=np.min_scalar_type(max(n_act - 1, 0)))
         actions = np.full(N, start, dtype=np.int64)  # rows not computed keep a valid action
         t = 0
         while n_live > self.tail:
@@ -298,10 +297,6 @@ class BatchedBackend:
                 np.add(_argmax0(net.activate_columns(V, gen.K)), start, out=actions)
             else:
                 actions[computed] = _argmax0(net.activate_columns(V[:, computed], 1)) + start
-            if not self._exports:
-                if t == history.shape[0]:
-                    history = np.concatenate([history, np.empty_like(history)])
-                history[t] = actions
             t += 1
             # actions in range by construction; finished rows are ignored, so not reset
             obs, reward, terminated, truncated = envs._step(actions, autoreset=False)
@@ -324,29 +319,12 @@ class BatchedBackend:
                     computed = np.flatnonzero(alive)
                     net = batch.select(gen.network_of[computed])
                     n_computed = n_live
+        # the tail: each live row goes on in a single env given its state (GameVectorEnv.export)
         live = np.flatnonzero(alive)
         singles = self._single_envs(live.size)
-        if self._exports:  # the tail: each live row goes on in a single env given its state
-            for env, r in zip(singles, live.tolist()):
-                envs.export(r, env.unwrapped)
-            return live, singles, list(obs[live]), totals[live].tolist(), [t] * live.size
-        # the tail, for a vector env without export: each live row replays its actions so far
-        single_obs = []
         for env, r in zip(singles, live.tolist()):
-            o, _ = env.reset(seed=gen.seed_of[r])
-            ended = False
-            for a in history[:t, r].tolist():
-                o, _, terminated, truncated, _ = env.step(a)
-                if terminated or truncated:
-                    ended = True
-                    break
-            if ended or not np.array_equal(self.adapter.encode(o), obs[r].astype(np.float64).reshape(-1)):
-                raise EvaluationError(
-                    f"{self.task.env_id}: replaying episode {r} on a single env did not reproduce the vector env "
-                    f"({self.vector_class.__name__} is not exactly the single env); use backend='serial'"
-                )
-            single_obs.append(o)
-        return live, singles, single_obs, totals[live].tolist(), [t] * live.size
+            envs.export(r, env.unwrapped)
+        return live, singles, list(obs[live]), totals[live].tolist(), [t] * live.size
 
     def _run_singles(self, gen: _Generation, batch, rows: list[int], envs: list, obs: list, totals: list[float], elapsed: list[int]) -> None:
         """Play ``rows`` to their ends on their single envs ``envs`` from ``obs``, in lockstep.

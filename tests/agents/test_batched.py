@@ -128,8 +128,86 @@ def test_batched_and_serial_backends_give_identical_fitnesses_and_steps(env_id, 
 
 
 @pytest.mark.parametrize("tail", [0, 5, 10**6], ids=["vector-only", "short-tail", "single-envs-only"])
-def test_every_tail_gives_the_serial_fitnesses(tail):
-    assert_same_evaluations(EnvTask("ggp/FlappyBird-v0"), "neat", generations=4, tail=tail)
+@pytest.mark.parametrize("env_id", ["ggp/FlappyBird-v0", "ggp/Pong-v0"])
+def test_every_tail_gives_the_serial_fitnesses(tail, env_id):
+    # A short time limit: episodes are cut on the vector env, after the hand-off and on single envs.
+    task = EnvTask(env_id, {"max_episode_steps": 70, **ENVS[env_id]})
+    assert_same_evaluations(task, "neat", generations=4, tail=tail)
+
+
+def test_the_tail_hands_over_live_episodes_and_plays_them_unwrapped(monkeypatch):
+    from gymnasium.wrappers import TimeLimit
+
+    from ggp_envs.flappy_bird import FlappyBirdEnv
+    from ggp_envs.vector import FlappyBirdVectorEnv
+
+    calls = {"export": 0, "step": 0, "wrapped": 0}
+    export, step, wrapped = FlappyBirdVectorEnv.export, FlappyBirdEnv.step, TimeLimit.step
+
+    def count(name, f):
+        def counted(*args):
+            calls[name] += 1
+            return f(*args)
+        return counted
+
+    monkeypatch.setattr(FlappyBirdVectorEnv, "export", count("export", export))
+    monkeypatch.setattr(FlappyBirdEnv, "step", count("step", step))
+    monkeypatch.setattr(TimeLimit, "step", count("wrapped", wrapped))
+    *_, networks = evolved_populations("neat", 8, 2, generations=3, pop_size=30)
+    with BatchedBackend(EnvTask("ggp/FlappyBird-v0")) as backend:
+        backend.evaluate(networks, [1, 2])
+    assert 0 < calls["export"] <= TAIL and calls["step"] > 0 and calls["wrapped"] == 0
+
+
+def test_plain_time_limit_reads_gym_makes_wrappers_and_refuses_others():
+    import gymnasium as gym
+
+    from ggp_agents.batched import _plain_time_limit
+
+    assert _plain_time_limit(gym.make("CartPole-v1")) == (True, 500)
+    assert _plain_time_limit(gym.make("CartPole-v1", max_episode_steps=None).unwrapped) == (True, None)
+    assert _plain_time_limit(gym.wrappers.RecordEpisodeStatistics(gym.make("CartPole-v1"))) == (False, None)
+
+
+def test_argmax0_is_numpys_argmax_with_ties_and_nans():
+    from ggp_agents.batched import _argmax0
+
+    rng = np.random.default_rng(3)
+    for n in (1, 2, 3, 5, 9, 12):
+        out = rng.integers(0, 3, size=(n, 500)).astype(np.float64)  # many ties
+        out[rng.random(out.shape) < 0.02] = np.nan
+        np.testing.assert_array_equal(_argmax0(out), out.argmax(axis=0))
+        clean = np.nan_to_num(out)
+        np.testing.assert_array_equal(_argmax0(clean), clean.argmax(axis=0))
+
+
+def test_activate_columns_is_activate_feature_major():
+    rng = np.random.default_rng(2)
+    *_, networks = evolved_populations("neat", 5, 2, generations=10, pop_size=30)
+    batch = stack(networks)
+    X = rng.normal(size=(len(networks), 3, 5))
+    V = X.reshape(-1, 5).T.astype(np.float32)  # as the batched backend passes a vector env's observations
+    expected = batch.activate(V.T.reshape(X.shape).astype(np.float64))
+    assert batch.activate_columns(V, 3).T.reshape(expected.shape).tobytes() == expected.tobytes()
+    one = batch.select([4])  # a single row: the one-value path of each layer
+    assert one.activate_columns(V[:, 12:13], 1)[:, 0].tobytes() == networks[4].activate(V[:, 12]).tobytes()
+    with pytest.raises(ValueError, match=r"inputs of shape \(5, 90\)"):
+        batch.activate_columns(V[:, :10], 3)
+
+
+def test_numpy_adds_in_order_along_an_axis_that_is_not_the_fast_one():
+    # NetworkBatch sums a layer with one np.add.reduce over the first axis: that must be
+    # ((t0 + t1) + t2) + ... exactly (numpy sums pairwise only along the fast axis).
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        n, size, R = int(rng.integers(2, 40)), int(rng.integers(1, 4)), int(rng.choice([1, 2, 3, 7, 450]))
+        if size * R == 1:
+            continue
+        terms = rng.normal(size=(n, size, R)) * 10.0 ** rng.integers(-8, 8, size=(n, size, R))
+        total = terms[0].copy()
+        for t in terms[1:]:
+            total += t
+        assert np.add.reduce(terms, axis=0).tobytes() == total.tobytes()
 
 
 def test_fitness_key_on_a_vector_env_gives_the_serial_fitnesses():
@@ -183,7 +261,10 @@ def test_only_exact_vector_forms_are_used():
 
 def test_make_backend_builds_the_batched_backend():
     backend = make_backend("batched", EnvTask("CartPole-v1"))
-    assert isinstance(backend, BatchedBackend) and backend.name == "batched" and backend.tail == TAIL
+    assert isinstance(backend, BatchedBackend) and backend.name == "batched" and backend.tail == 0
+    backend.close()
+    backend = make_backend("batched", EnvTask("ggp/Snake-v0"))
+    assert backend.tail == TAIL
     backend.close()
     with pytest.raises(ValueError, match="invalid tail=-1"):
         BatchedBackend(EnvTask("CartPole-v1"), tail=-1)

@@ -486,3 +486,25 @@ def test_export_rejects_a_foreign_env_an_ended_sub_env_and_other_arguments():
             break
     with pytest.raises(ValueError, match="ended on the last step"):
         vec.export(0, gym.make("ggp/FlappyBird-v0").unwrapped)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_unchecked_step_without_autoreset_leaves_ended_sub_envs_and_plays_the_others_alike(env_id):
+    # The batched backend's _step(a, autoreset=False): the sub-envs still playing give what
+    # step() gives; the ended ones are not reset (their episode count does not restart).
+    a, b = CLASSES[env_id](num_envs=6, **SHORT[env_id]), CLASSES[env_id](num_envs=6, **SHORT[env_id])
+    a.reset(seed=4)
+    b.reset(seed=4)
+    policy = random_policy(env_id, 5)
+    ended = np.zeros(6, dtype=bool)
+    for t in range(300):
+        actions = policy(np.zeros((6, 1)))
+        o1, r1, te1, tr1, _ = a.step(actions)
+        o2, r2, te2, tr2 = b._step(actions.astype(np.int64), autoreset=False)
+        playing = ~ended
+        assert o1[playing].tobytes() == o2[playing].tobytes(), t
+        assert (r1[playing] == r2[playing]).all() and (te1[playing] == te2[playing]).all() and (tr1[playing] == tr2[playing]).all()
+        ended |= te1 | tr1
+        if ended.all():
+            break
+    assert ended.all() and (b._elapsed == t + 1).all()  # none of b's sub-envs restarted
