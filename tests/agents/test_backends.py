@@ -344,3 +344,13 @@ def test_workers_run_their_chunk_batched_where_the_env_has_an_exact_vector_form(
     finally:
         flappy.close()
         cartpole.close()
+
+
+def test_workers_get_one_chunk_each_where_they_batch_it_else_four():
+    from ggp_agents.backends import _chunks, _chunks_per_worker
+
+    assert _chunks_per_worker(EnvTask("ggp/Snake-v0")) == 1
+    assert _chunks_per_worker(EnvTask("CartPole-v1")) == 4
+    assert _chunks_per_worker(EnvTask("NoSuchEnv-v0")) == 4
+    assert list(_chunks(150, 2, 1)) == [(0, 75, False), (75, 150, False)]
+    assert len(_chunks(150, 2, 4)) == 8 and sum(b - a for a, b, _ in _chunks(150, 2, 4)) == 150
