@@ -25,9 +25,10 @@ Why the fitnesses are exactly the serial ones: the vector env reproduces the sin
 bit (ggp's batched games are tested for parity; see ``ggp_envs.vector``); observations are the
 same float32 values, encoded to float64 as :meth:`SpaceAdapter.encode` does; the batched forward
 pass sums every node in the same order as :meth:`Network.activate` (``ggp_agents.network``); the
-argmax of the same floats is the same action (:func:`_argmax0`: the first largest); rewards are added to a float64 running total in
-step order, as ``total += float(reward)``; and a candidate's fitness is ``math.fsum`` of its K
-episode fitnesses over K, as in :func:`~ggp_agents.evaluation.evaluate_candidate`.
+argmax of the same floats is the same action (:func:`_argmax0`: the first largest); rewards are
+added to a float64 running total in step order, as ``total += float(reward)``; and a candidate's
+fitness is ``math.fsum`` of its K episode fitnesses over K, as in
+:func:`~ggp_agents.evaluation.evaluate_candidate`.
 
 **Which envs have a vector form.** Only vector envs that reproduce the single env exactly and seed
 each sub-env on its own: subclasses of ggp's ``GameVectorEnv`` (Flappy Bird, Pong, Snake),

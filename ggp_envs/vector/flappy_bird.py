@@ -61,7 +61,7 @@ class FlappyBirdVectorEnv(GameVectorEnv):
     single_env_class = FlappyBirdEnv
     env_id = "ggp/FlappyBird-v0"
     info_keys = ("score",)
-    stream_size = 128  #: doubles drawn ahead per sub-env (the pipe table adds 48 bytes per draw; a reset copies it)
+    stream_size = 512  #: doubles drawn ahead per sub-env (the pipe table adds 48 bytes per draw)
 
     def __init__(
         self,
