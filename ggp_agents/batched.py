@@ -102,6 +102,20 @@ def _argmax0(out: np.ndarray) -> np.ndarray:
     return index
 
 
+def _argmax_list(values: list) -> int:
+    """``np.argmax`` of a list of floats: the index of the first largest, or of the first NaN."""
+    best, index = values[0], 0
+    if best != best:
+        return 0
+    for k in range(1, len(values)):
+        v = values[k]
+        if v != v:
+            return k
+        if v > best:
+            best, index = v, k
+    return index
+
+
 def _plain_time_limit(env) -> tuple[bool, int | None]:
     """``(True, max_episode_steps or None)`` if ``env``'s wrappers are only Gymnasium's checks and time limit.
 
@@ -121,11 +135,11 @@ def _plain_time_limit(env) -> tuple[bool, int | None]:
 def _activate_rows(plans: list, inputs: list, hidden_activation: str, output_activation: str) -> np.ndarray:
     """Outputs ``(rows, n_outputs)`` of networks given by their ``Network._plan``, one input each.
 
-    The sums of :meth:`Network.activate` in plain Python floats, row by row, with each layer's
+    ``inputs``: one list of floats per row. The sums of :meth:`Network.activate` in plain Python floats, row by row, with each layer's
     activation applied once to all rows' values (elementwise, so the same floats as row by row).
     """
     hidden, output = ACTIVATIONS[hidden_activation], ACTIVATIONS[output_activation]
-    values = [x.tolist() for x in inputs]
+    values = [list(x) for x in inputs]  # extended with each row's hidden values
     depth = max(len(plan) for plan in plans) - 1  # hidden layers of the deepest network
     for d in range(depth):
         pre, counts = [], []
@@ -342,7 +356,9 @@ class BatchedBackend:
         start = adapter._start if discrete else 0
         limit = self._limit
         steppers = [env.unwrapped.step if self._unwrap else env.step for env in envs]
-        obs = [encode(o) for o in obs]
+        # each row's input as a list of floats, what SpaceAdapter.encode gives as an array
+        flat = adapter._flat_box
+        obs = [encode(o).tolist() for o in obs]
         plans = [gen.networks[gen.network_of[r]]._plan for r in rows]
         net, computed = None, []  # the batch over `computed` rows, remade when half have ended
         while rows:
@@ -356,9 +372,10 @@ class BatchedBackend:
                 x = np.zeros((len(computed), 1, adapter.n_inputs))
                 x[[position[r] for r in rows], 0] = obs
                 out = net.activate(x)[[position[r] for r in rows], 0, :]
+                actions = (out.argmax(axis=1) + start).tolist() if discrete else [decode(y) for y in out]
             else:
                 out = _activate_rows(plans, obs, batch.hidden_activation, batch.output_activation)
-            actions = (out.argmax(axis=1) + start).tolist() if discrete else [decode(y) for y in out]
+                actions = [_argmax_list(y) + start for y in out.tolist()] if discrete else [decode(y) for y in out]
             keep = []
             for i, (r, step, a) in enumerate(zip(rows, steppers, actions)):
                 o, reward, terminated, truncated, info = step(a)
@@ -375,7 +392,8 @@ class BatchedBackend:
                     else:
                         gen.fitness[r] = float(info[fitness_key])
                 else:
-                    obs[i] = encode(o)
+                    # a flat Box observation's values as floats: what encode gives (float32 -> float64 is exact)
+                    obs[i] = o.tolist() if flat and type(o) is np.ndarray and o.ndim == 1 else encode(o).tolist()
                     keep.append(i)
             if len(keep) < len(rows):
                 rows, steppers, obs, totals, elapsed, plans = (

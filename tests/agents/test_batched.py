@@ -169,16 +169,18 @@ def test_plain_time_limit_reads_gym_makes_wrappers_and_refuses_others():
     assert _plain_time_limit(gym.wrappers.RecordEpisodeStatistics(gym.make("CartPole-v1"))) == (False, None)
 
 
-def test_argmax0_is_numpys_argmax_with_ties_and_nans():
-    from ggp_agents.batched import _argmax0
+def test_argmaxes_are_numpys_argmax_with_ties_and_nans():
+    from ggp_agents.batched import _argmax0, _argmax_list
 
     rng = np.random.default_rng(3)
     for n in (1, 2, 3, 5, 9, 12):
         out = rng.integers(0, 3, size=(n, 500)).astype(np.float64)  # many ties
         out[rng.random(out.shape) < 0.02] = np.nan
         np.testing.assert_array_equal(_argmax0(out), out.argmax(axis=0))
+        assert [_argmax_list(column) for column in out.T.tolist()] == out.argmax(axis=0).tolist()
         clean = np.nan_to_num(out)
         np.testing.assert_array_equal(_argmax0(clean), clean.argmax(axis=0))
+        assert [_argmax_list(column) for column in clean.T.tolist()] == clean.argmax(axis=0).tolist()
 
 
 def test_activate_columns_is_activate_feature_major():
