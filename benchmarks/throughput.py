@@ -1,9 +1,11 @@
 """Training throughput: env steps per second, network included, during NEAT training on Flappy Bird.
 
     python benchmarks/throughput.py                  # 8 generations, population 150, 3 episodes
+    python benchmarks/throughput.py --skip-serial --generations 120 --repeats 1   # a whole run
     python benchmarks/throughput.py --generations 5 --warmup 20
 
-Three runs in one process, one after another:
+Three runs in one process, each repeated ``--repeats`` times (default 3), interleaved; the table
+shows each one's median:
 
 * **ggp batched**: our NEAT on ``ggp/FlappyBird-v0`` with :class:`ggp_agents.batched.BatchedBackend`
   (every candidate's episodes in lockstep on one vector env, one batched network pass per step);
@@ -160,6 +162,12 @@ def run_neat_python(config_path: Path, generations: int, episodes: int, seed: in
 
 
 # ------------------------------------------------------------------ report
+def median_run(runs: list) -> Run:
+    """The run with the median evaluation time (the same work each time: same seeds, same results)."""
+    ordered = sorted(runs, key=lambda r: r.eval_seconds)
+    return ordered[(len(ordered) - 1) // 2]
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--generations", type=int, default=8, help="timed generations per run (default 8)")
@@ -169,9 +177,10 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     parser.add_argument("--neat-python-config", type=Path, default=NEAT_PYTHON_CONFIG, help="neat-python XOR config to adapt")
     parser.add_argument("--skip-serial", action="store_true", help="leave out our serial backend")
+    parser.add_argument("--repeats", type=int, default=3, help="runs of each, interleaved; the table shows the median (default 3)")
     args = parser.parse_args(argv)
-    if min(args.generations, args.pop_size, args.episodes) < 1 or args.warmup < 0:
-        parser.error("--generations, --pop-size and --episodes must be at least 1, --warmup at least 0")
+    if min(args.generations, args.pop_size, args.episodes, args.repeats) < 1 or args.warmup < 0:
+        parser.error("--generations, --pop-size, --episodes and --repeats must be at least 1, --warmup at least 0")
     if not args.neat_python_config.is_file():
         parser.error(f"neat-python config not found: {args.neat_python_config} (pass --neat-python-config)")
     try:
@@ -185,19 +194,24 @@ def main(argv=None) -> int:
     command = "python benchmarks/throughput.py" + "".join(" " + shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
     task = EnvTask(ENV_ID)
     common = dict(generations=args.generations, warmup=args.warmup, pop_size=args.pop_size, episodes=args.episodes, seed=args.seed)
-    runs = [run_ours("ggp NEAT, batched", BatchedBackend(task), **common)]
-    print(f"{runs[-1].name}: {runs[-1].steps:,} steps, {runs[-1].eval_rate:,.0f} eval steps/s", flush=True)
+    makers = [lambda: run_ours("ggp NEAT, batched", BatchedBackend(task), **common)]
     if not args.skip_serial:
-        runs.append(run_ours("ggp NEAT, serial", SerialBackend(task), **common))
-        print(f"{runs[-1].name}: {runs[-1].steps:,} steps, {runs[-1].eval_rate:,.0f} eval steps/s", flush=True)
-    theirs = run_neat_python(args.neat_python_config, args.generations, args.episodes, args.seed)
-    runs.append(theirs)
-    print(f"{theirs.name}: {theirs.steps:,} steps, {theirs.eval_rate:,.0f} eval steps/s", flush=True)
+        makers.append(lambda: run_ours("ggp NEAT, serial", SerialBackend(task), **common))
+    makers.append(lambda: run_neat_python(args.neat_python_config, args.generations, args.episodes, args.seed))
+    trials = [[] for _ in makers]
+    for _ in range(args.repeats):  # the runs interleaved, so a slow spell of the machine hits each
+        for maker, done in zip(makers, trials):
+            done.append(maker())
+            print(f"{done[-1].name}: {done[-1].steps:,} steps, {done[-1].eval_rate:,.0f} eval steps/s", flush=True)
+    runs = [median_run(done) for done in trials]
+    theirs = runs[-1]
 
     same = "-" if args.skip_serial else ("yes" if runs[0].fitnesses == runs[1].fitnesses else "NO")
+    repeatable = all(r.fitnesses == done[0].fitnesses for done in trials[:-1] for r in done)
     print()
     print(f"`{command}` (population {args.pop_size}, {args.episodes} episodes per genome, {args.generations} timed "
-          f"generations{f' after {args.warmup} untimed ones (ours)' if args.warmup else ''}, seed {args.seed}; "
+          f"generations{f' after {args.warmup} untimed ones (ours)' if args.warmup else ''}, seed {args.seed}, "
+          f"median of {args.repeats} interleaved runs each, ours identical in every repeat: {'yes' if repeatable else 'NO'}; "
           f"batched and serial fitnesses identical in every generation: {same})")
     print()
     header = ["run", "env", "generations", "env steps", "eval s", "eval steps/s", "train steps/s", "eval x neat-python",
