@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ggp_agents.cne import CNE, CNEConfig
-from ggp_agents.problems.xor import XOR_INPUTS, XOR_TARGETS, solve_xor, xor_fitness
+from ggp_agents.problems.xor import XOR_INPUTS, XOR_TARGETS, evaluate_xor, solve_xor
 from _tables import fmt, markdown_table  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
 
 DEFAULT_NEAT_PYTHON_CONFIG = Path(__file__).resolve().parents[2] / "shared/reference/neat-python/config-xor-feedforward"
@@ -79,7 +79,7 @@ def run_until_threshold(strategy, max_generations: int) -> tuple[bool, int, int]
     evaluations = 0
     for generation in range(1, max_generations + 1):
         candidates = strategy.ask()
-        fitnesses = [xor_fitness(strategy.network(c)) for c in candidates]
+        fitnesses, _ = evaluate_xor([strategy.network(c) for c in candidates])
         evaluations += len(candidates)
         strategy.tell(fitnesses)
         if max(fitnesses) >= THRESHOLD:

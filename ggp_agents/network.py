@@ -179,12 +179,19 @@ class Network:
         v[:, : self.n_inputs] = X
         start, last = self.n_inputs, len(self.weights) - 1
         for i, (w, b, rows) in enumerate(zip(self.weights, self.biases, self._rows)):
-            out = np.empty((B, w.shape[1]))
-            out[:] = b + 0.0
-            term = np.empty_like(out)
-            for j in rows:
-                np.multiply(v[:, j, None], w[j], out=term)
-                out += term
+            size = w.shape[1]
+            if B * size > 1:  # the bias, then the products in column order, summed in order (see NetworkBatch._forward)
+                terms = np.empty((len(rows) + 1, B, size))
+                terms[0] = b + 0.0
+                np.multiply(v[:, rows].T[:, :, None], w[rows][:, None, :], out=terms[1:])
+                out = np.add.reduce(terms, axis=0)
+            else:
+                out = np.empty((B, size))
+                out[:] = b + 0.0
+                term = np.empty_like(out)
+                for j in rows:
+                    np.multiply(v[:, j, None], w[j], out=term)
+                    out += term
             if i == last:
                 return ACTIVATIONS[self.output_activation](out)
             v[:, start : start + w.shape[1]] = hidden(out)

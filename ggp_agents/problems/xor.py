@@ -14,7 +14,7 @@ import numpy as np
 
 from ggp_agents.network import Network, stack
 
-__all__ = ["XOR_INPUTS", "XOR_TARGETS", "xor_fitness", "xor_solved", "solve_xor"]
+__all__ = ["XOR_INPUTS", "XOR_TARGETS", "evaluate_xor", "xor_fitness", "xor_solved", "solve_xor"]
 
 #: The four cases, one per row.
 XOR_INPUTS = np.array([[0.0, 0.0], [0.0, 1.0], [1.0, 0.0], [1.0, 1.0]])
@@ -42,6 +42,15 @@ def xor_solved(network: Network) -> bool:
     return bool(np.all((out > 0.5) == (XOR_TARGETS > 0.5)))
 
 
+def evaluate_xor(networks: list[Network]) -> tuple[list[float], list[bool]]:
+    """:func:`xor_fitness` and :func:`xor_solved` of every network, in one batched forward pass
+    (:func:`~ggp_agents.network.stack`, which gives each network's own outputs bit for bit)."""
+    _outputs(networks[0])  # checks the network's shape
+    out = stack(networks).activate(np.broadcast_to(XOR_INPUTS, (len(networks), 4, 2)))[:, :, 0]
+    fitnesses = (4.0 - np.sum((out - XOR_TARGETS) ** 2, axis=1)).tolist()
+    return fitnesses, np.all((out > 0.5) == (XOR_TARGETS > 0.5), axis=1).tolist()
+
+
 def solve_xor(strategy, max_generations: int) -> tuple[bool, int, int]:
     """Run ``strategy`` on XOR until a candidate solves it or ``max_generations`` pass.
 
@@ -51,21 +60,16 @@ def solve_xor(strategy, max_generations: int) -> tuple[bool, int, int]:
     32 generations of 150 count whole generations too). The solving generation is also told
     to the strategy, so ``strategy.best`` is at least as fit as that solver afterwards.
 
-    A generation is evaluated in one batched forward pass (:func:`~ggp_agents.network.stack`):
-    the fitnesses equal :func:`xor_fitness` of each network up to float rounding.
+    A generation is evaluated in one batched forward pass (:func:`evaluate_xor`).
     """
     if isinstance(max_generations, bool) or not isinstance(max_generations, (int, np.integer)) or max_generations < 1:
         raise ValueError(f"invalid max_generations={max_generations!r}: expected an integer >= 1")
     evaluations = 0
     for generation in range(1, int(max_generations) + 1):
         candidates = strategy.ask()
-        networks = [strategy.network(c) for c in candidates]
-        _outputs(networks[0])  # checks the network's shape
-        out = stack(networks).activate(np.broadcast_to(XOR_INPUTS, (len(networks), 4, 2)))[:, :, 0]
-        fitnesses = (4.0 - np.sum((out - XOR_TARGETS) ** 2, axis=1)).tolist()
+        fitnesses, solved = evaluate_xor([strategy.network(c) for c in candidates])
         evaluations += len(candidates)
-        solved = bool(np.any(np.all((out > 0.5) == (XOR_TARGETS > 0.5), axis=1)))
         strategy.tell(fitnesses)
-        if solved:
+        if any(solved):
             return True, generation, evaluations
     return False, int(max_generations), evaluations

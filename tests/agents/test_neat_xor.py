@@ -52,4 +52,16 @@ def test_solve_xor_tells_each_candidates_xor_fitness():
     neat.tell = recording_tell
     solved, generations, evaluations = solve_xor(neat, 3)
     assert len(told) == generations and evaluations == 30 * generations
-    np.testing.assert_allclose(told, expected, rtol=0, atol=1e-12)
+    assert told == expected  # the batched pass gives each network's own outputs, bit for bit
+
+
+def test_evaluate_xor_is_each_networks_fitness_and_solved_flag():
+    from ggp_agents.problems.xor import evaluate_xor, xor_solved
+
+    neat = NEAT(NEATConfig(pop_size=40), 2, 1, seed=3)
+    for _ in range(15):
+        networks = [neat.network(c) for c in neat.ask()]
+        fitnesses, solved = evaluate_xor(networks)
+        assert fitnesses == [xor_fitness(n) for n in networks]
+        assert solved == [xor_solved(n) for n in networks]
+        neat.tell(fitnesses)
