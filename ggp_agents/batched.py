@@ -223,7 +223,7 @@ class BatchedBackend:
         elif tail and cls is not None and not exports:
             raise ValueError(f"tail={tail} needs a vector env with export and a plain gym.make wrapper stack; {task.env_id} has not")
         self.tail = int(tail)
-        self._vector = None  # the vector env, remade when the generation's size changes
+        self._vectors = {}  # sub-env count -> vector env, the two most recently used
         self._singles = [self.env]  # single envs for the tail and for envs without a vector form
 
     @property
@@ -258,9 +258,7 @@ class BatchedBackend:
     def close(self) -> None:
         """Close the envs (idempotent)."""
         envs, self._singles = self._singles, []
-        if self._vector is not None:
-            envs = envs + [self._vector]
-            self._vector = None
+        envs, self._vectors = envs + list(self._vectors.values()), {}
         for env in envs:
             try:
                 env.close()
@@ -402,17 +400,19 @@ class BatchedBackend:
 
     # --------------------------------------------------------------------- envs
     def _vector_env(self, n: int):
-        if self._vector is not None and self._vector.num_envs != n:
-            self._vector.close()
-            self._vector = None
-        if self._vector is None:
+        """A vector env of ``n`` sub-envs; the last two sizes are kept (a generation's, and one-candidate evaluations')."""
+        envs = self._vectors.pop(n, None)
+        if envs is None:
             try:
-                self._vector = gym.make_vec(
+                envs = gym.make_vec(
                     self.task.env_id.split(":")[-1], num_envs=n, vectorization_mode="vector_entry_point", **self.task.env_kwargs
                 )
             except (TypeError, ValueError) as e:
                 raise ValueError(f"cannot make the vector form of {self.task.env_id} with arguments {self.task.env_kwargs!r}: {e}") from None
-        return self._vector
+        while len(self._vectors) > 1:
+            self._vectors.pop(next(iter(self._vectors))).close()
+        self._vectors[n] = envs  # the most recent last
+        return envs
 
     def _single_envs(self, n: int) -> list:
         while len(self._singles) < n:

@@ -214,7 +214,7 @@ _FLAGS = {
     "algorithm": "--algo", "generations": "--generations", "episodes": "--episodes", "seed": "--seed",
     "workers": "--workers", "backend": "--backend", "address": "--address", "time_limit": "--time-limit",
     "fitness_threshold": "--threshold", "fitness_key": "--fitness-key", "heldout_episodes": "--heldout-episodes",
-    "checkpoint_every": "--checkpoint-every", "keep_checkpoints": "--keep-checkpoints",
+    "validation_episodes": "--validation-episodes", "checkpoint_every": "--checkpoint-every", "keep_checkpoints": "--keep-checkpoints",
 }
 
 
@@ -418,6 +418,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_setting(p, "fitness_threshold", "F", type=float)
     _add_setting(p, "fitness_key", "KEY")
     _add_setting(p, "heldout_episodes", "N", type=int)
+    _add_setting(p, "validation_episodes", "N", type=int)
     _add_setting(p, "checkpoint_every", "N", type=int)
     _add_setting(p, "keep_checkpoints", "N", type=int)
     p.add_argument("--out", metavar="DIR", help="the run directory (default: runs/<env>-<algo>-seed<S>-<time>)")

@@ -6,8 +6,11 @@
 
 The loop reads top to bottom: ask, compile, evaluate, tell, log, checkpoint, stop. Every candidate
 of a generation faces the same K reset seeds, fresh each generation and derived from the run's
-seed alone (so any backend, and a resumed run, sees the same ones). At the end the champion (the
-best candidate by training fitness) is evaluated on held-out seeds.
+seed alone (so any backend, and a resumed run, sees the same ones). The champion is the best
+candidate by training fitness; a later candidate that ties it (a fitness ceiling, such as
+CartPole's 500 on every training episode) replaces it if it does better on
+``validation_episodes`` validation seeds. At the end the champion is evaluated on held-out seeds.
+Training, validation and held-out seeds are disjoint streams of the run's seed.
 
 A run directory holds:
 
@@ -50,7 +53,10 @@ from ggp_agents.config import Config, atomic_write_text, option, read_json_objec
 from ggp_agents.evaluation import EnvTask, SerialBackend, evaluate_candidate, make_env, resolve_env_id
 from ggp_agents.spaces import SpaceAdapter
 
-__all__ = ["ALGORITHMS", "TrainConfig", "algorithm_config", "TrainResult", "train", "resume", "generation_seeds", "heldout_seeds"]
+__all__ = [
+    "ALGORITHMS", "TrainConfig", "algorithm_config", "TrainResult", "train", "resume", "generation_seeds", "heldout_seeds",
+    "validation_seeds",
+]
 
 RUN_FORMAT = "ggp-run"
 CHECKPOINT_FORMAT = "ggp-checkpoint"
@@ -86,6 +92,10 @@ class TrainConfig(Config):
     workers: int | None = option(None, "worker processes or actors for process and ray (None: every CPU)", low=1)
     address: str | None = option(None, "Ray cluster address for the ray backend ('auto', 'HOST:PORT'; None: a local instance)")
     heldout_episodes: int = option(20, "episodes on fresh seeds to evaluate the champion at the end", low=0)
+    validation_episodes: int = option(
+        5, "episodes on validation seeds that decide between candidates tied at the champion's training fitness "
+        "(a ceiling such as CartPole's 500; 0: the first to reach it stays champion)", low=0,
+    )
     checkpoint_every: int = option(10, "generations between checkpoints", low=1)
     keep_checkpoints: int = option(3, "checkpoints kept on disk (older ones are deleted)", low=1)
 
@@ -127,6 +137,11 @@ def generation_seeds(seed: int, generation: int, k: int) -> list[int]:
 def heldout_seeds(seed: int, k: int) -> list[int]:
     """Seeds for the final evaluation of the champion, apart from every training seed."""
     return [int(s) for s in np.random.SeedSequence(seed, spawn_key=(1,)).generate_state(k)]
+
+
+def validation_seeds(seed: int, k: int) -> list[int]:
+    """Seeds that break ties for champion, apart from the training and the held-out seeds."""
+    return [int(s) for s in np.random.SeedSequence(seed, spawn_key=(2,)).generate_state(k)]
 
 
 def _make_backend(task: EnvTask, cfg: TrainConfig):
@@ -204,6 +219,11 @@ class _Run:
         self.env_steps = 0
         self.elapsed = 0.0
         self.last_best = -math.inf
+        # The champion: the strategy's best-so-far, except that a candidate tied with it on
+        # training fitness replaces it when it does better on the validation seeds (self-play
+        # keeps the strategy's best: its fitness is against a changing hall of fame).
+        self.validate = cfg.validation_episodes > 0 and not two_player
+        self.champion = None  # {"candidate": data, "fitness": float, "validation": float | None}
         self._last_row = None
         self.backend = None  # made by loop(); may carry state of its own (state_dict/load_state_dict)
         self._backend_state = None
@@ -235,7 +255,8 @@ class _Run:
             "format_version": FORMAT_VERSION,
             "ggp_version": __version__,
             "generation": self.strategy.generation,
-            "trainer": {"evaluations": self.evaluations, "env_steps": self.env_steps, "elapsed": self.elapsed, "last_best": self.last_best},
+            "trainer": {"evaluations": self.evaluations, "env_steps": self.env_steps, "elapsed": self.elapsed, "last_best": self.last_best,
+                        "champion": self.champion},
             "log_row": self._last_row,  # restores the log's last line if a crash cut it off
             "backend": self.backend.state_dict() if hasattr(self.backend, "state_dict") else None,
             "strategy": self.strategy.state_dict(),
@@ -257,6 +278,7 @@ class _Run:
         t = data["trainer"]
         self.evaluations, self.env_steps, self.elapsed = int(t["evaluations"]), int(t["env_steps"]), float(t["elapsed"])
         self.last_best = float(t["last_best"])
+        self.champion = t.get("champion")  # absent in checkpoints of earlier versions: the strategy's best
         self._last_row = data.get("log_row")
         self._backend_state = data.get("backend")
         # drop log lines past the checkpoint: they are recomputed, identically
@@ -308,7 +330,10 @@ class _Run:
                 result = backend.evaluate(networks, seeds)
                 species = getattr(strategy, "species", None)  # the species these candidates were in
                 species_sizes = None if species is None else {str(sp.key): len(sp.members) for sp in species}
+                top = self._top_candidate(candidates, result.fitnesses)
                 strategy.tell(result.fitnesses)
+                validation_steps = self.update_champion(top, networks, backend)
+                result.steps += validation_steps
                 seconds = time.perf_counter() - start
                 self.elapsed += seconds
                 self.evaluations += len(candidates)
@@ -337,6 +362,40 @@ class _Run:
         self.checkpoint()
         return self.finish(stopped_by)
 
+    def _top_candidate(self, candidates: list, fitnesses) -> tuple | None:
+        """``(index, fitness, data)`` of the generation's best finite fitness (the first of ties), or None."""
+        f = np.asarray(fitnesses, dtype=np.float64)
+        finite = np.where(np.isfinite(f), f, -np.inf)
+        i = int(np.argmax(finite))
+        if not np.isfinite(f[i]):
+            return None
+        return i, float(f[i]), self.strategy.candidate_to_data(candidates[i])
+
+    def _validation(self, network, backend) -> tuple[float, int]:
+        seeds = validation_seeds(self.cfg.seed, self.cfg.validation_episodes)
+        result = backend.evaluate([network], seeds)
+        return float(result.fitnesses[0]), result.steps
+
+    def update_champion(self, top: tuple | None, networks: list, backend) -> int:
+        """Keep the champion (see ``__init__``); the env steps spent on validation episodes."""
+        if top is None:
+            return 0
+        i, fitness, data = top
+        champion = self.champion
+        if champion is None or fitness > champion["fitness"]:
+            self.champion = {"candidate": data, "fitness": fitness, "validation": None}
+            return 0
+        if not self.validate or fitness < champion["fitness"]:
+            return 0
+        steps = 0  # a tie at the top: the validation seeds decide
+        if champion["validation"] is None:
+            network = self.strategy.network(self.strategy.candidate_from_data(champion["candidate"]))
+            champion["validation"], steps = self._validation(network, backend)
+        score, more = self._validation(networks[i], backend)
+        if score > champion["validation"]:
+            self.champion = {"candidate": data, "fitness": fitness, "validation": score}
+        return steps + more
+
     def log_row(self, networks, result, seconds: float, species_sizes: dict | None) -> dict:
         f = np.asarray(result.fitnesses, dtype=np.float64)
         finite = f[np.isfinite(f)]
@@ -349,6 +408,7 @@ class _Run:
             "std": float(np.std(finite)) if finite.size else float("nan"),
             "min": float(np.min(finite)) if finite.size else float("nan"),
             "best_so_far": self.strategy.best_fitness,
+            "champion_validation": None if self.champion is None else self.champion["validation"],
             "species": len(species_sizes) if species_sizes is not None else None,
             "species_sizes": species_sizes,
             "hidden_nodes_mean": float(np.mean(nodes)),
@@ -363,7 +423,11 @@ class _Run:
 
     def finish(self, stopped_by: str) -> TrainResult:
         strategy, cfg = self.strategy, self.cfg
-        network = strategy.network(strategy.best)
+        if self.champion is None:  # a checkpoint of an earlier version, or no finite fitness yet
+            champion, fitness = strategy.best, strategy.best_fitness
+        else:
+            champion, fitness = strategy.candidate_from_data(self.champion["candidate"]), self.champion["fitness"]
+        network = strategy.network(champion)
         heldout = []
         if cfg.heldout_episodes:
             env, adapter = self.task.make()
@@ -373,9 +437,9 @@ class _Run:
         mean = float(np.mean(heldout)) if heldout else float("nan")
         std = float(np.std(heldout)) if heldout else float("nan")
         result = TrainResult(
-            champion=strategy.best,
+            champion=champion,
             network=network,
-            fitness=strategy.best_fitness,
+            fitness=fitness,
             heldout_mean=mean,
             heldout_std=std,
             generations=strategy.generation,
@@ -392,8 +456,8 @@ class _Run:
             env_kwargs=self.env_kwargs,
             adapter=self.adapter,
             network=network,
-            genome=strategy.candidate_to_data(strategy.best),
-            fitness=strategy.best_fitness,
+            genome=strategy.candidate_to_data(champion),
+            fitness=fitness,
             heldout={"episodes": cfg.heldout_episodes, "mean": mean, "std": std, "fitness_key": cfg.fitness_key},
             seed=cfg.seed,
             generation=strategy.generation,
@@ -451,7 +515,8 @@ def train(
     a .toml/.json path); ``pop_size`` overrides its population size; ``env_kwargs`` go to
     ``gym.make``; ``settings`` are :class:`TrainConfig` fields (``generations``, ``episodes``,
     ``seed``, ``fitness_threshold``, ``fitness_key``, ``time_limit``, ``backend``, ``workers``,
-    ``address``, ``heldout_episodes``, ``checkpoint_every``, ``keep_checkpoints``). ``out`` is
+    ``address``, ``heldout_episodes``, ``validation_episodes``, ``checkpoint_every``,
+    ``keep_checkpoints``). ``out`` is
     the run directory (default ``runs/<env>-<algorithm>-seed<seed>-<time>``).
     """
     unknown = sorted(set(settings) - {f.name for f in dataclasses.fields(TrainConfig)} - {"algorithm"})

@@ -187,7 +187,8 @@ def test_ctrl_c_checkpoints_and_the_run_resumes_to_the_uninterrupted_result(tmp_
     )  # fmt: skip
     log = tmp_path / "run/log.jsonl"
     deadline = time.monotonic() + TIMEOUT
-    while not (log.exists() and len(log.read_text().splitlines()) >= 2):
+    # 3 lines: generation 2's snapshot is taken after its line is logged, before generation 3's
+    while not (log.exists() and len(log.read_text().splitlines()) >= 3):
         assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
         time.sleep(0.02)
     proc.send_signal(signal.SIGINT)

@@ -29,7 +29,7 @@ from ggp_agents.trainer import generation_seeds, heldout_seeds
 TIMING = ("evals_per_s", "steps_per_s", "seconds", "elapsed")
 #: the per-generation log columns the trainer documents
 LOG_KEYS = {
-    "generation", "best", "mean", "std", "min", "best_so_far", "species", "hidden_nodes_mean",
+    "generation", "best", "mean", "std", "min", "best_so_far", "champion_validation", "species", "hidden_nodes_mean",
     "connections_mean", "evaluations", "env_steps", "evals_per_s", "steps_per_s", "seconds", "elapsed",
 }
 #: a quick CartPole: episodes of at most 60 steps, so the 475 threshold is never reached
@@ -280,14 +280,16 @@ def test_different_seed_gives_a_different_run(reference, tmp_path):
 
 # -------------------------------------------------------------------- resume
 def interrupt_on_call(monkeypatch, n):
-    """Make the n-th SerialBackend.evaluate call (1-based) raise KeyboardInterrupt, like a Ctrl-C."""
+    """Make the n-th generation's SerialBackend.evaluate call (1-based) raise KeyboardInterrupt, like a
+    Ctrl-C (calls for one network are the champion's validation episodes, not a generation)."""
     real = SerialBackend.evaluate
     calls = {"n": 0}
 
     def evaluate(self, networks, seeds):
-        calls["n"] += 1
-        if calls["n"] == n:
-            raise KeyboardInterrupt
+        if len(networks) > 1:
+            calls["n"] += 1
+            if calls["n"] == n:
+                raise KeyboardInterrupt
         return real(self, networks, seeds)
 
     monkeypatch.setattr(evaluation.SerialBackend, "evaluate", evaluate)
@@ -343,6 +345,53 @@ def test_resume_survives_a_torn_last_log_line(reference, tmp_path, monkeypatch):
 
 
 # ------------------------------------------------------------- stop criteria
+# ------------------------------------------------------------------ champion
+def test_a_tie_at_the_top_is_decided_on_the_validation_seeds(tmp_path, monkeypatch):
+    # CartPole cut at 60 steps: many candidates reach the 60 ceiling. Validation scores are
+    # scripted (the sum of a network's weights) so the test knows which tied candidate must win.
+    from ggp_agents import trainer
+
+    calls = []
+
+    def scripted(self, network, backend):
+        score = float(sum(w.sum() for w in network.weights))
+        calls.append((self.champion["fitness"], score, network.to_dict()))
+        return score, 7
+
+    monkeypatch.setattr(trainer._Run, "_validation", scripted)
+    result = train("CartPole-v1", "neat", seed=3, generations=8, out=tmp_path / "run", **FAST)
+    assert result.fitness == 60.0
+    at_top = [(score, net) for fitness, score, net in calls if fitness == result.fitness]
+    assert len(at_top) >= 3  # the first champion at 60 and at least two challengers
+    best_score, best_net = max(at_top, key=lambda c: c[0])
+    assert best_score > at_top[0][0]  # a challenger beat the first champion at 60
+    assert champion_data(tmp_path / "run")["network"] == best_net
+    assert read_log(tmp_path / "run")[-1]["champion_validation"] == best_score
+    # validation changes only the champion: the same evolution, plus the validation episodes' steps (7 a call)
+    plain = train("CartPole-v1", "neat", seed=3, generations=8, validation_episodes=0, out=tmp_path / "plain", **FAST)
+    rows, plain_rows = read_log(tmp_path / "run"), read_log(tmp_path / "plain")
+    assert [(r["best"], r["mean"]) for r in rows] == [(r["best"], r["mean"]) for r in plain_rows]
+    assert result.env_steps - plain.env_steps == 7 * len(calls)
+
+
+def test_without_validation_the_first_to_reach_the_top_stays_champion(tmp_path):
+    result = train("CartPole-v1", "neat", seed=1, generations=8, validation_episodes=0, out=tmp_path / "run", **FAST)
+    checkpoint = sorted((tmp_path / "run/checkpoints").glob("*.json"))[-1]
+    strategy = json.loads(checkpoint.read_text(encoding="utf-8"))["strategy"]
+    assert champion_data(tmp_path / "run")["genome"] == strategy["best"]
+    assert result.fitness == strategy["best_fitness"] == 60.0
+    assert all(row["champion_validation"] is None for row in read_log(tmp_path / "run"))
+
+
+def test_validation_uses_seeds_apart_from_training_and_held_out():
+    from ggp_agents.trainer import validation_seeds
+
+    valid = set(validation_seeds(0, 50))
+    assert len(valid) == 50 and not valid & set(heldout_seeds(0, 50))
+    assert not valid & {s for g in range(200) for s in generation_seeds(0, g, 5)}
+    assert validation_seeds(0, 5) == validation_seeds(0, 50)[:5]
+
+
 def test_stops_at_the_generation_limit(tmp_path):
     result = train("CartPole-v1", "cne", generations=3, out=tmp_path / "run", **FAST)
     assert result.stopped_by == "generations" and result.generations == 3
