@@ -278,7 +278,10 @@ class _Run:
         t = data["trainer"]
         self.evaluations, self.env_steps, self.elapsed = int(t["evaluations"]), int(t["env_steps"]), float(t["elapsed"])
         self.last_best = float(t["last_best"])
-        self.champion = t.get("champion")  # absent in checkpoints of earlier versions: the strategy's best
+        self.champion = t.get("champion")
+        if "champion" not in t and self.strategy.best is not None:  # a checkpoint of an earlier version
+            best = self.strategy.best
+            self.champion = {"candidate": self.strategy.candidate_to_data(best), "fitness": self.strategy.best_fitness, "validation": None}
         self._last_row = data.get("log_row")
         self._backend_state = data.get("backend")
         # drop log lines past the checkpoint: they are recomputed, identically
@@ -423,7 +426,7 @@ class _Run:
 
     def finish(self, stopped_by: str) -> TrainResult:
         strategy, cfg = self.strategy, self.cfg
-        if self.champion is None:  # a checkpoint of an earlier version, or no finite fitness yet
+        if self.champion is None:  # no finite fitness yet
             champion, fitness = strategy.best, strategy.best_fitness
         else:
             champion, fitness = strategy.candidate_from_data(self.champion["candidate"]), self.champion["fitness"]
@@ -516,8 +519,8 @@ def train(
     ``gym.make``; ``settings`` are :class:`TrainConfig` fields (``generations``, ``episodes``,
     ``seed``, ``fitness_threshold``, ``fitness_key``, ``time_limit``, ``backend``, ``workers``,
     ``address``, ``heldout_episodes``, ``validation_episodes``, ``checkpoint_every``,
-    ``keep_checkpoints``). ``out`` is
-    the run directory (default ``runs/<env>-<algorithm>-seed<seed>-<time>``).
+    ``keep_checkpoints``). ``out`` is the run directory (default
+    ``runs/<env>-<algorithm>-seed<seed>-<time>``).
     """
     unknown = sorted(set(settings) - {f.name for f in dataclasses.fields(TrainConfig)} - {"algorithm"})
     if unknown:

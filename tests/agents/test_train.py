@@ -331,6 +331,18 @@ def test_resumed_finished_run_with_more_generations_equals_a_longer_run(referenc
 # log.jsonl is appended, not replaced atomically, so a crash
 # mid-append can leave a torn last line: resume must restore it (from the checkpoint) and
 # go on exactly.
+def test_a_checkpoint_from_before_the_validation_tie_break_resumes_with_the_strategys_best(tmp_path):
+    run_dir = tmp_path / "run"
+    train("CartPole-v1", "neat", seed=3, generations=4, validation_episodes=0, checkpoint_every=2, out=run_dir, **FAST)
+    last = sorted((run_dir / "checkpoints").glob("checkpoint-*.json"))[-1]
+    data = json.loads(last.read_text(encoding="utf-8"))
+    del data["trainer"]["champion"]  # as the first version wrote them
+    last.write_text(json.dumps(data), encoding="utf-8")
+    resume(run_dir, generations=6)
+    train("CartPole-v1", "neat", seed=3, generations=6, validation_episodes=0, checkpoint_every=2, out=tmp_path / "straight", **FAST)
+    assert champion_data(run_dir)["genome"] == champion_data(tmp_path / "straight")["genome"]
+
+
 def test_resume_survives_a_torn_last_log_line(reference, tmp_path, monkeypatch):
     algorithm, ref = reference
     run_dir = tmp_path / "run"
