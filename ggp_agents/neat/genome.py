@@ -383,16 +383,15 @@ def compile_genome(genome: Genome, n_inputs: int, n_outputs: int, hidden_activat
     width = n_inputs
     nodes = genome.nodes
     for layer in layers:
-        w = np.zeros((width, len(layer)))
-        b = np.empty(len(layer))
+        m = len(layer)
+        w = [0.0] * (width * m)  # row-major (width, m), filled as Python floats (the same sums as in numpy)
         for j, n in enumerate(layer):
-            b[j] = nodes[n]
             for i, wt in preds.get(n, ()):
-                w[col[i], j] += wt
+                w[col[i] * m + j] += wt
         for j, n in enumerate(layer):
             col[n] = width + j
-        width += len(layer)
-        weights.append(w)
-        biases.append(b)
+        width += m
+        weights.append(np.array(w, dtype=np.float64).reshape(-1, m))
+        biases.append(np.array([nodes[n] for n in layer], dtype=np.float64))
         keys.extend(layer)
     return Network(n_inputs, n_outputs, tuple(weights), tuple(biases), hidden_activation, output_activation, tuple(keys))
