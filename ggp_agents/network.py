@@ -38,32 +38,40 @@ __all__ = ["ACTIVATIONS", "Network", "NetworkBatch", "stack"]
 
 # Sigmoids are written through tanh, 1 / (1 + exp(-z)) = (1 + tanh(z / 2)) / 2: the same function,
 # with no overflow for large |z| and no clipping (np.clip costs more than the rest on small arrays).
-def _neat_sigmoid(x):
+# Every activation takes ``out=`` (which may be ``x`` itself) to work in place.
+def _neat_sigmoid(x, out=None):
     # The NEAT paper's steepened sigmoid 1 / (1 + exp(-4.9 x)), as 0.5 + 0.5 * tanh(2.45 x) in
-    # place on one new array (the same roundings, fewer allocations).
-    y = np.asarray(np.multiply(x, 2.45))  # (a 0-d array for a number)
+    # place on one array (the same roundings, fewer allocations).
+    y = np.asarray(np.multiply(x, 2.45, out=out))  # (a 0-d array for a number)
     np.tanh(y, out=y)
     y *= 0.5
     y += 0.5
     return y
 
 
-def _sigmoid(x):
-    y = np.asarray(np.multiply(x, 0.5))
+def _sigmoid(x, out=None):
+    y = np.asarray(np.multiply(x, 0.5, out=out))
     np.tanh(y, out=y)
     y *= 0.5
     y += 0.5
     return y
+
+
+def _identity(x, out=None):
+    if out is None or out is x:
+        return x
+    np.copyto(out, x)
+    return out
 
 
 #: Activation functions by name. ``neat_sigmoid`` is the NEAT paper's slope-4.9 sigmoid.
 ACTIVATIONS = {
     "neat_sigmoid": _neat_sigmoid,
     "sigmoid": _sigmoid,
-    "tanh": np.tanh,
-    "relu": lambda x: np.maximum(x, 0.0),
-    "identity": lambda x: x,
-    "clamped": lambda x: np.clip(x, -1.0, 1.0),
+    "tanh": lambda x, out=None: np.tanh(x, out=out),
+    "relu": lambda x, out=None: np.maximum(x, 0.0, out=out),
+    "identity": _identity,
+    "clamped": lambda x, out=None: np.clip(x, -1.0, 1.0, out=out),
 }
 
 
@@ -293,14 +301,17 @@ class NetworkBatch:
         self._expanded = {}  # B -> (biases, weights) repeated B times along the row axis
 
     def _layout(self, B: int) -> tuple:
-        if B == 1:
-            return self._bias0, self._wt
+        """Per layer for ``B`` inputs per network: the weights repeated B times along the row axis,
+        and a buffer for the layer's terms whose first row holds the biases (see :meth:`_forward`)."""
         if B not in self._expanded:
             self._expanded.clear()  # one B at a time is what callers use
-            self._expanded[B] = (
-                [np.repeat(b, B, axis=-1) for b in self._bias0],
-                [np.repeat(w, B, axis=-1) for w in self._wt],
-            )
+            weights = self._wt if B == 1 else [np.repeat(w, B, axis=-1) for w in self._wt]
+            terms = []
+            for b, w in zip(self._bias0, weights):
+                t = np.empty((w.shape[0] + 1, *b.shape[:1], b.shape[1] * B))
+                t[0] = b if B == 1 else np.repeat(b, B, axis=-1)
+                terms.append(t)
+            self._expanded[B] = (weights, terms)
         return self._expanded[B]
 
     def select(self, index) -> "NetworkBatch":
@@ -344,26 +355,30 @@ class NetworkBatch:
     def _forward(self, v: np.ndarray, B: int) -> np.ndarray:
         """Fill the node rows of ``v`` (inputs in its first rows) layer by layer; the outputs ``(n_outputs, R)``."""
         hidden = ACTIVATIONS[self.hidden_activation]
-        biases, weights = self._layout(B)
+        weights, buffers = self._layout(B)
         R = v.shape[1]
         last = len(self.weights) - 1
-        for l, (start, size, b0, cols, wt) in enumerate(zip(self._starts, self.sizes, biases, self._cols, weights)):
+        for l, (start, size, cols, wt, terms) in enumerate(zip(self._starts, self.sizes, self._cols, weights, buffers)):
             if size * R > 1:
-                # Every value * weight product of the layer, rounded once each, after the bias; then
-                # one sum over the first axis, which numpy adds in order, term after term, since
-                # it is not the fast axis (pairwise summation is used only along the fast axis):
-                # the order of Network.activate (module docstring; tests/agents/test_batched.py).
-                terms = np.empty((len(wt) + 1, size, R))
-                terms[0] = b0
+                # The bias (row 0 of the buffer), then every value * weight product of the layer,
+                # rounded once each; then one sum over the first axis, which numpy adds in order,
+                # term after term, since it is not the fast axis (pairwise summation is used only
+                # along the fast axis): the order of Network.activate (module docstring;
+                # tests/agents/test_batched.py checks it).
                 np.multiply(v[cols][:, None, :], wt, out=terms[1:])
-                out = np.add.reduce(terms, axis=0)
+                if l == last:
+                    out = np.add.reduce(terms, axis=0)
+                    return ACTIVATIONS[self.output_activation](out, out=out)
+                node = v[start : start + size]
+                np.add.reduce(terms, axis=0, out=node)
+                hidden(node, out=node)
             else:  # one value: the first axis would be the fast one, so add term by term
-                out = b0.copy()
+                out = terms[0].copy()
                 for term in v[cols][:, None, :] * wt:
                     out += term
-            if l == last:
-                return ACTIVATIONS[self.output_activation](out)
-            v[start : start + size] = hidden(out)
+                if l == last:
+                    return ACTIVATIONS[self.output_activation](out)
+                v[start : start + size] = hidden(out)
         raise AssertionError("unreachable")
 
 
