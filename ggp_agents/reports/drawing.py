@@ -17,7 +17,8 @@ draws it.
 
 From a NEAT genome (a NEAT champion's ``genome``) the nodes are the genome's node genes plus the
 inputs, with their genome ids, and the edges its *enabled* connection genes: disabled genes are
-left out. From a compiled :class:`~ggp_agents.network.Network` (a CNE champion, or any network)
+left out, and so are hidden nodes with no enabled path to an output (which the compiled network
+prunes too; ``prune=False`` keeps them). From a compiled :class:`~ggp_agents.network.Network` (a CNE champion, or any network)
 the ids are the columns of the network's value row (inputs first, then ``node_keys`` order) and
 the edges its non-zero weights.
 """
@@ -108,9 +109,14 @@ def _bias_nodes(graph: Graph, bias_node: bool) -> None:
 
 
 def genome_graph(
-    genome: Genome, n_inputs: int, n_outputs: int, input_names=None, output_names=None, bias_node: bool = True
+    genome: Genome, n_inputs: int, n_outputs: int, input_names=None, output_names=None, bias_node: bool = True,
+    prune: bool = True,
 ) -> Graph:
-    """The graph of a NEAT genome: node genes and enabled connection genes (see the module docstring)."""
+    """The graph of a NEAT genome: node genes and enabled connection genes (see the module docstring).
+
+    ``prune``: leave out hidden nodes with no enabled path to an output (and their edges), as
+    the compiled network does: they cannot change what the network does.
+    """
     first_hidden = n_inputs + n_outputs
     inputs, outputs = list(range(n_inputs)), list(range(n_inputs, first_hidden))
     missing = [o for o in outputs if o not in genome.nodes]
@@ -122,6 +128,21 @@ def genome_graph(
     for i, o, _ in enabled:
         if i not in known or o not in known or o < n_inputs or n_inputs <= i < first_hidden:
             raise ValueError(f"connection {i} -> {o} does not fit a genome of {n_inputs} inputs and {n_outputs} outputs")
+    if prune:  # keep the hidden nodes from which an output can be reached
+        succ: dict[int, list[int]] = {}
+        for i, o, _ in enabled:
+            succ.setdefault(i, []).append(o)
+        reaches = set(outputs)
+        changed = True
+        while changed:
+            changed = False
+            for n in hidden:
+                if n not in reaches and any(o in reaches for o in succ.get(n, ())):
+                    reaches.add(n)
+                    changed = True
+        hidden = [n for n in hidden if n in reaches]
+        kept = set(inputs) | reaches
+        enabled = [(i, o, w) for i, o, w in enabled if i in kept and o in kept]
     # layer of a hidden node: one past its deepest hidden predecessor (Kahn's order)
     preds: dict[int, list[int]] = {n: [] for n in hidden}
     for i, o, _ in enabled:

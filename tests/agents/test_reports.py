@@ -241,6 +241,21 @@ def test_genome_graph_without_bias_node_keeps_biases_as_node_attributes():
     assert g.node(11).bias == 0.3
 
 
+def test_genome_graph_leaves_out_hidden_nodes_that_reach_no_output_as_the_compiled_network_does():
+    from ggp_agents.reports.drawing import genome_graph
+
+    data = {"nodes": HAND_GENOME["nodes"] + [[12, 0.1], [13, 0.2]],
+            "connections": HAND_GENOME["connections"] + [[8, 3, 12, 0.5, True], [9, 13, 12, 0.6, True], [10, 4, 13, 0.7, True]]}
+    genome = Genome.from_data(data)
+    pruned, full = genome_graph(genome, 8, 2), genome_graph(genome, 8, 2, prune=False)
+    hidden = lambda g: sorted(n.id for n in g.nodes if n.kind == "hidden")  # noqa: E731
+    assert hidden(pruned) == [10, 11] and hidden(full) == [10, 11, 12, 13]
+    assert not {12, 13} & {x for e in pruned.edges for x in (e.src, e.dst)}
+    assert {(3, 12), (13, 12), (4, 13)} <= {(e.src, e.dst) for e in full.edges}
+    net = compile_genome(genome, 8, 2, "neat_sigmoid", "neat_sigmoid")
+    assert len(hidden(pruned)) == net.n_nodes - net.n_outputs
+
+
 def test_bare_genome_graph_needs_its_sizes():
     with pytest.raises(ValueError, match="n_inputs and n_outputs"):
         network_graph(HAND_GENOME)
