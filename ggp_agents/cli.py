@@ -236,7 +236,8 @@ def cmd_train(args) -> int:
     config = _algorithm_config(algorithm, args.config, args.pop_size)
     start = time.perf_counter()
     result = train(
-        args.env_id, algorithm, config=config, env_kwargs=env_kwargs, out=args.out, progress=not args.quiet, **settings
+        args.env_id, algorithm, config=config, env_kwargs=env_kwargs, out=args.out, progress=not args.quiet,
+        selfplay=args.selfplay_config, **settings
     )
     _print_summary(result, time.perf_counter() - start)
     return 0
@@ -426,6 +427,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a keyword argument for gym.make, repeatable; VALUE is read as JSON when it parses "
                    "(gap_size=120 is a number, name=foo a string)")
     p.add_argument("--config", metavar="FILE", help="the algorithm's config, a .toml or .json file of NEATConfig or CNEConfig fields")
+    p.add_argument("--selfplay-config", metavar="FILE",
+                   help="for a two-player id (ggp/pong_v0): a .toml or .json file of SelfPlayConfig fields (match length, opponents, hall of fame)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (the summary is still printed)")
     p.set_defaults(func=cmd_train)
 

@@ -55,7 +55,7 @@ import inspect
 import math
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -443,11 +443,18 @@ class SelfPlayTask(EnvTask):
     """An :class:`EnvTask` for a two-player id: ``make()`` gives the game against the computer.
 
     What the trainer's held-out evaluation plays (training matches are :class:`SelfPlayBackend`'s).
-    Its ``target_score`` is the training matches' unless the env arguments set one.
+    Its ``target_score`` is the training matches' unless the env arguments set one. ``selfplay``
+    holds the run's :class:`SelfPlayConfig` fields (plain data, so the task stays picklable).
     """
 
+    selfplay: dict = field(default_factory=dict)
+
+    @property
+    def config(self) -> "SelfPlayConfig":
+        return SelfPlayConfig.from_dict(self.selfplay)
+
     def make(self):
-        kwargs = {"target_score": SelfPlayConfig().target_score, **self.env_kwargs}
+        kwargs = {"target_score": self.config.target_score, **self.env_kwargs}
         env = make_versus_computer(self.env_id, kwargs)
         return env, SpaceAdapter(env.observation_space, env.action_space, self.output_activation)
 
@@ -471,7 +478,9 @@ class SelfPlayBackend:
                 f"fitness_key={task.fitness_key!r} does not apply to self-play: its fitness is the point difference of its matches"
             )
         self.env_id = check_selfplay_id(task.env_id)
-        self.config = config if config is not None else SelfPlayConfig()
+        if config is None:
+            config = task.config if isinstance(task, SelfPlayTask) else SelfPlayConfig()
+        self.config = config
         env_kwargs = _check_env_kwargs(task.env_id, task.env_kwargs)
         self.target_score = int(env_kwargs.get("target_score", self.config.target_score))
         self.max_cycles = int(env_kwargs.get("max_cycles", self.config.max_cycles))

@@ -183,6 +183,21 @@ def algorithm_config(algorithm: str, config=None, pop_size: int | None = None):
     return cfg
 
 
+def _selfplay_config(value):
+    """A SelfPlayConfig from an instance, a dict of fields or a .toml/.json path; None stays None."""
+    if value is None:
+        return None
+    from ggp_agents.selfplay import SelfPlayConfig
+
+    if isinstance(value, SelfPlayConfig):
+        return value
+    if isinstance(value, dict):
+        return SelfPlayConfig.from_dict(value)
+    if isinstance(value, (str, os.PathLike)):
+        return SelfPlayConfig.load(value)
+    raise ValueError(f"selfplay must be a SelfPlayConfig, a dict or a .toml/.json path, got {type(value).__name__}")
+
+
 def _default_run_dir(env_id: str, algorithm: str, seed: int) -> Path:
     name = re.sub(r"[^A-Za-z0-9_.-]+", "-", env_id.split(":")[-1]).strip("-")
     stamp = time.strftime("%Y%m%d-%H%M%S")
@@ -192,12 +207,15 @@ def _default_run_dir(env_id: str, algorithm: str, seed: int) -> Path:
 class _Run:
     """One training run's state and files (shared by :func:`train` and :func:`resume`)."""
 
-    def __init__(self, run_dir: Path, env_id: str, env_kwargs: dict, cfg: TrainConfig, algo_cfg, progress: bool):
+    def __init__(self, run_dir: Path, env_id: str, env_kwargs: dict, cfg: TrainConfig, algo_cfg, progress: bool, selfplay_cfg=None):
         self.run_dir, self.env_id, self.env_kwargs, self.cfg, self.algo_cfg = run_dir, env_id, env_kwargs, cfg, algo_cfg
         self.progress = progress
         from ggp_agents import selfplay
 
         two_player = selfplay.is_two_player(env_id)  # a PettingZoo id: self-play, no Gymnasium spec
+        if selfplay_cfg is not None and not two_player:
+            raise ValueError(f"selfplay settings are for two-player ids ({', '.join(selfplay.SELFPLAY_IDS)}); {env_id} is a one-player env")
+        self.selfplay_cfg = (selfplay_cfg or selfplay.SelfPlayConfig()) if two_player else None
         spec = None if two_player else resolve_env_id(env_id)
         if two_player:
             spaces = selfplay.agent_spaces(env_id, env_kwargs)  # one agent's; both paddles share them
@@ -214,7 +232,10 @@ class _Run:
             )
         strategy_cls = _algorithms()[cfg.algorithm][0]
         self.strategy = strategy_cls(algo_cfg, self.adapter.n_inputs, self.adapter.n_outputs, seed=cfg.seed)
-        self.task = (selfplay.SelfPlayTask if two_player else EnvTask)(env_id, dict(env_kwargs), cfg.fitness_key, algo_cfg.output_activation)
+        if two_player:
+            self.task = selfplay.SelfPlayTask(env_id, dict(env_kwargs), cfg.fitness_key, algo_cfg.output_activation, self.selfplay_cfg.to_dict())
+        else:
+            self.task = EnvTask(env_id, dict(env_kwargs), cfg.fitness_key, algo_cfg.output_activation)
         self.evaluations = 0
         self.env_steps = 0
         self.elapsed = 0.0
@@ -243,6 +264,7 @@ class _Run:
             "env_kwargs": self.env_kwargs,
             "train": self.cfg.to_dict(),
             "algorithm_config": self.algo_cfg.to_dict(),
+            "selfplay_config": None if self.selfplay_cfg is None else self.selfplay_cfg.to_dict(),
             "fitness_threshold": self.threshold,
             "spaces": self.adapter.signature(),
         }
@@ -510,6 +532,7 @@ def train(
     env_kwargs: dict | None = None,
     out: str | os.PathLike | None = None,
     progress: bool = False,
+    selfplay=None,
     **settings,
 ) -> TrainResult:
     """Evolve a player for ``env_id`` (any registered Gymnasium id, or ``"module:Id"``).
@@ -520,7 +543,9 @@ def train(
     ``seed``, ``fitness_threshold``, ``fitness_key``, ``time_limit``, ``backend``, ``workers``,
     ``address``, ``heldout_episodes``, ``validation_episodes``, ``checkpoint_every``,
     ``keep_checkpoints``). ``out`` is the run directory (default
-    ``runs/<env>-<algorithm>-seed<seed>-<time>``).
+    ``runs/<env>-<algorithm>-seed<seed>-<time>``). ``selfplay``: for a two-player id, the
+    :class:`~ggp_agents.selfplay.SelfPlayConfig` (an instance, a dict of its fields or a
+    .toml/.json path): match length, opponents, hall of fame.
     """
     unknown = sorted(set(settings) - {f.name for f in dataclasses.fields(TrainConfig)} - {"algorithm"})
     if unknown:
@@ -532,7 +557,7 @@ def train(
     run_dir = Path(out) if out is not None else _default_run_dir(env_id, cfg.algorithm, cfg.seed)
     if (run_dir / "config.json").exists():
         raise FileExistsError(f"{run_dir} already holds a run; continue it with `ggp resume {run_dir}` or choose another --out")
-    run = _Run(run_dir, env_id, env_kwargs, cfg, algo_cfg, progress)
+    run = _Run(run_dir, env_id, env_kwargs, cfg, algo_cfg, progress, _selfplay_config(selfplay))
     run.write_config()
     run.snapshot()
     run.checkpoint()  # generation 0: a run that fails in its first generation can still be resumed
@@ -558,7 +583,7 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> T
     checkpoints = sorted((run_dir / "checkpoints").glob("checkpoint-*.json"))
     if not checkpoints:
         raise FileNotFoundError(f"{run_dir} has no checkpoint to resume from (checkpoints/checkpoint-*.json)")
-    run = _Run(run_dir, meta["env_id"], meta["env_kwargs"], cfg, algo_cfg, progress)
+    run = _Run(run_dir, meta["env_id"], meta["env_kwargs"], cfg, algo_cfg, progress, _selfplay_config(meta.get("selfplay_config")))
     if "fitness_threshold" not in overrides:
         run.threshold = meta.get("fitness_threshold", run.threshold)
     run.restore(read_json_object(checkpoints[-1], "checkpoint", CHECKPOINT_FORMAT, FORMAT_VERSION))

@@ -226,3 +226,12 @@ def test_record_and_report_commands_exit_zero_and_write_files(tmp_path):
     rec = ggp(tmp_path, "record", str(run), "--out", str(tmp_path / "c.gif"), "--max-steps", "20")
     assert rec.returncode == 0, rec.stderr
     assert (tmp_path / "c.gif").stat().st_size > 0
+
+
+def test_train_a_two_player_id_with_selfplay_settings_from_a_file(tmp_path):
+    (tmp_path / "sp.json").write_text(json.dumps({"hall_of_fame_size": 2, "opponents": 1, "target_score": 2}), encoding="utf-8")
+    ok(ggp(tmp_path, "train", "ggp/pong_v0", "--generations", "3", "--selfplay-config", "sp.json", "--out", "pong", *TINY))
+    config = json.loads((tmp_path / "pong/config.json").read_text())
+    assert config["selfplay_config"]["hall_of_fame_size"] == 2 and config["selfplay_config"]["target_score"] == 2
+    proc = ggp(tmp_path, "train", "CartPole-v1", "--generations", "1", "--selfplay-config", "sp.json", "--out", "cp", *TINY)
+    assert proc.returncode == 1 and "two-player ids" in proc.stderr.strip().splitlines()[-1] and "Traceback" not in proc.stderr

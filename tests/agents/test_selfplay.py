@@ -233,6 +233,47 @@ def test_backend_hall_of_fame_stays_capped_over_generations():
     assert [g for g, _ in backend.hall_of_fame.members] == [2, 3]
 
 
+def test_selfplay_settings_reach_the_matches_the_run_files_and_a_resume(tmp_path, monkeypatch):
+    settings = {"hall_of_fame_size": 2, "opponents": 1, "target_score": 2, "log_matches": 4}
+    ref = train(ID, "neat", seed=2, generations=4, checkpoint_every=2, out=tmp_path / "ref", selfplay=settings, **FAST).run_dir
+    config = json.loads((ref / "config.json").read_text())
+    assert {k: config["selfplay_config"][k] for k in settings} == settings
+    rows = read_log(ref)
+    assert max(r["hall_of_fame"] for r in rows) == 2  # capped at the setting, not the default 10
+    default = train(ID, "neat", seed=2, generations=4, out=tmp_path / "default", **FAST).run_dir
+    assert untimed(read_log(default)) != untimed(rows)  # other settings, another run
+    # a resumed run reads the settings back from config.json
+    real, calls = SelfPlayBackend.evaluate, {"n": 0}
+
+    def evaluate(self, networks, seeds):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise KeyboardInterrupt
+        return real(self, networks, seeds)
+
+    monkeypatch.setattr(SelfPlayBackend, "evaluate", evaluate)
+    run_dir = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        train(ID, "neat", seed=2, generations=4, checkpoint_every=2, out=run_dir, selfplay=settings, **FAST)
+    monkeypatch.undo()
+    resume(run_dir)
+    assert untimed(read_log(run_dir)) == untimed(rows)
+
+
+def test_selfplay_settings_from_a_toml_file_and_their_errors(tmp_path):
+    path = tmp_path / "selfplay.toml"
+    path.write_text("hall_of_fame_size = 3\nopponents = 1\n", encoding="utf-8")
+    run = train(ID, "neat", generations=1, out=tmp_path / "a", selfplay=path, **FAST).run_dir
+    assert json.loads((run / "config.json").read_text())["selfplay_config"]["hall_of_fame_size"] == 3
+    with pytest.raises(ValueError, match="unknown SelfPlayConfig field"):
+        train(ID, "neat", generations=1, out=tmp_path / "b", selfplay={"hall_size": 3}, **FAST)
+    with pytest.raises(ValueError, match="hall_of_fame_size"):
+        train(ID, "neat", generations=1, out=tmp_path / "c", selfplay={"hall_of_fame_size": 0}, **FAST)
+    with pytest.raises(ValueError, match="two-player ids .*ggp/pong_v0.*CartPole-v1 is a one-player env"):
+        train("CartPole-v1", "neat", generations=1, out=tmp_path / "d", selfplay={"opponents": 1})
+    assert not (tmp_path / "b").exists() and not (tmp_path / "d").exists()
+
+
 # ------------------------------------------------------------------------- bad input
 def test_unknown_two_player_env_id_is_refused_naming_the_selfplay_ids(tmp_path):
     with pytest.raises(ValueError, match=r"unknown two-player env id 'ggp/pong_v9'.*ggp/pong_v0"):
