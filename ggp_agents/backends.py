@@ -15,9 +15,10 @@ A worker (a process or a Ray actor) builds its env once and is sent only compact
 (:class:`~ggp_agents.network.Network` pickles as a few numpy arrays), never genomes or configs.
 A generation is cut in contiguous chunks handed to whichever worker is free: about four per
 worker, or one per worker where the env has an exact vector form (each worker then runs its
-chunk batched, whose cost per step hardly depends on the chunk's size). A worker that dies (a segfault, ``os._exit``) does not hang or lose the run: it is replaced
-and each candidate of its chunk is retried once, alone, on the new worker; a candidate whose
-worker dies again is reported with the env id and the candidate index.
+chunk batched, whose cost per step hardly depends on the chunk's size). A worker that dies (a
+segfault, ``os._exit``) does not hang or lose the run: it is replaced and each candidate of its
+chunk is retried once, alone, on the new worker; a candidate whose worker dies again is reported
+with the env id and the candidate index.
 
 >>> from ggp_agents.backends import make_backend                         # doctest: +SKIP
 >>> from ggp_agents.evaluation import EnvTask                              # doctest: +SKIP

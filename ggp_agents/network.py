@@ -298,7 +298,7 @@ class NetworkBatch:
             # a slice where the columns are consecutive (a view, not a copy, of the values)
             self._cols.append(slice(int(cols[0]), int(cols[-1]) + 1) if cols.size and cols[-1] - cols[0] + 1 == cols.size else cols.tolist())
             self._wt.append(np.ascontiguousarray(w[:, cols, :].transpose(1, 2, 0)))
-        self._expanded = {}  # B -> (biases, weights) repeated B times along the row axis
+        self._expanded = {}  # B -> (weights repeated B times along the row axis, term buffers): see _layout
 
     def _layout(self, B: int) -> tuple:
         """Per layer for ``B`` inputs per network: the weights repeated B times along the row axis,
