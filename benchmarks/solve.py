@@ -20,9 +20,11 @@ training, writing the run directory and checkpoints, and the held-out checks the
 check is skipped (its result reused) when the champion has not changed since the last one,
 since it would replay the same network on the same seeds. Chunks are sized so checks cost
 little: CartPole is checked after every generation; the other games after 5 generations,
-then after each stretch of training (the trainer's ``time_limit``) of ~10 s, or 3 times the
-last check's duration, or 5 generations at the last chunk's pace, whichever is longest. The row's time is the median over the seeds; a seed that does not meet its bar
-counts as slower than every seed that does.
+then after each stretch of training (the trainer's ``time_limit``) of ~10 s
+(``--min-chunk-seconds``), or 3 times the last check's duration, or 5 generations at the last
+chunk's pace, whichever is longest: a time is thus the end of the chunk in which the bar was
+met. The row's time is the median over the seeds; a seed that does not meet its bar counts as
+slower than every seed that does.
 
 Bars (issue 7) on 20 held-out episodes:
 
@@ -150,10 +152,10 @@ def play_heldout(run_dir: Path, seed: int) -> tuple[list[float], list[dict]]:
     return returns, infos
 
 
-def solve(bar: Bar, seed: int, run_dir: Path, budget: float) -> Outcome:
+def solve(bar: Bar, seed: int, run_dir: Path, budget: float, min_chunk_seconds: float = MIN_CHUNK_SECONDS) -> Outcome:
     """Train ``bar.env_id`` with the default configuration until its champion meets the bar or ``budget`` runs out."""
     start = time.perf_counter()
-    chunk_seconds = min(MIN_CHUNK_SECONDS, budget / 12)
+    chunk_seconds = min(min_chunk_seconds, budget / 12)
     generations, trained = 0, 0.0  # trained: the trainer's own elapsed seconds
     stop_after = None  # seconds of training in the next chunk (None: the first chunk, bar.min_chunk generations)
     best, check_seconds, checks = -math.inf, 0.0, 0
@@ -219,6 +221,9 @@ def main(argv=None) -> int:
     parser.add_argument("--seeds", type=int, default=3, help="seeds 0 .. N-1 per env (default 3); the row is their median")
     parser.add_argument("--budget-scale", type=float, default=1.0, help="multiply every time budget (e.g. 0.1 for a quick check)")
     parser.add_argument("--out", type=Path, default=None, help="directory for the run directories (default: a new temporary one)")
+    parser.add_argument("--min-chunk-seconds", type=float, default=MIN_CHUNK_SECONDS,
+                        help=f"train at least this long between held-out checks (default {MIN_CHUNK_SECONDS:g}); "
+                        "smaller resolves fast runs better, at the cost of more checks")
     args = parser.parse_args(argv)
     unknown = [e for e in args.envs if e not in BARS]
     if unknown:
@@ -227,6 +232,8 @@ def main(argv=None) -> int:
         parser.error(f"--seeds must be at least 1, got {args.seeds}")
     if not args.budget_scale > 0:
         parser.error(f"--budget-scale must be positive, got {args.budget_scale}")
+    if not args.min_chunk_seconds > 0:
+        parser.error(f"--min-chunk-seconds must be positive, got {args.min_chunk_seconds}")
     out = args.out if args.out is not None else Path(tempfile.mkdtemp(prefix="ggp-solve-"))
     defaults = TrainConfig()
 
@@ -249,7 +256,7 @@ def main(argv=None) -> int:
     for env_id in args.envs:
         bar = BARS[env_id]
         budget = bar.budget * args.budget_scale
-        outcomes = [solve(bar, s, out / f"{env_id.replace('/', '-')}-seed{s}", budget) for s in seeds]
+        outcomes = [solve(bar, s, out / f"{env_id.replace('/', '-')}-seed{s}", budget, args.min_chunk_seconds) for s in seeds]
         median = median_time(outcomes)
         n_met = sum(o.met for o in outcomes)
         share = sum(o.check_seconds for o in outcomes) / max(1e-9, sum(o.seconds for o in outcomes))
