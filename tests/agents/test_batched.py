@@ -298,3 +298,22 @@ def test_auto_backend_is_batched_where_an_exact_vector_form_exists_else_serial()
     assert isinstance(flappy, BatchedBackend) and cartpole.name == "serial"
     flappy.close()
     cartpole.close()
+
+
+@pytest.mark.parametrize("env_id", ["ggp/FlappyBird-v0", "ggp/Snake-v0"])
+def test_one_candidate_on_a_few_seeds_goes_straight_to_the_tail_and_gives_the_serial_fitness(env_id):
+    # what the trainer's validation episodes ask: fewer episodes than the tail, from the first step
+    *_, networks = evolved_populations("neat", 8 if "Flappy" in env_id else 19, 2 if "Flappy" in env_id else 3, generations=4, pop_size=20)
+    task = EnvTask(env_id, ENVS[env_id])
+    batched, serial = BatchedBackend(task), SerialBackend(task)
+    try:
+        for net in networks[:3]:
+            seeds = [11, 12, 13, 14, 15]
+            got, expected = batched.evaluate([net], seeds), serial.evaluate([net], seeds)
+            assert got.fitnesses.tobytes() == expected.fitnesses.tobytes() and got.steps == expected.steps
+        # and a full generation after it, on the kept vector env of the generation's size
+        seeds = [1, 2]
+        assert batched.evaluate(networks, seeds).fitnesses.tobytes() == serial.evaluate(networks, seeds).fitnesses.tobytes()
+    finally:
+        batched.close()
+        serial.close()
