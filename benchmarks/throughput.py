@@ -54,7 +54,8 @@ from ggp_agents.batched import BatchedBackend  # noqa: E402
 from ggp_agents.evaluation import EnvTask, SerialBackend  # noqa: E402
 from ggp_agents.neat import NEAT, NEATConfig  # noqa: E402
 from ggp_agents.trainer import generation_seeds  # noqa: E402
-from _tables import markdown_table  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
+from _neat_python import TimedEval  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
+from _tables import markdown_table  # noqa: E402
 
 ENV_ID = "ggp/FlappyBird-v0"
 THEIR_ENV_ID = "FlappyBird-v0"  # flappy-bird-gymnasium
@@ -130,26 +131,21 @@ def run_neat_python(config_path: Path, generations: int, episodes: int, seed: in
 
     env = gym.make(THEIR_ENV_ID, use_lidar=False, max_episode_steps=MAX_STEPS, disable_env_checker=True)
     n_inputs, n_outputs = env.observation_space.shape[0], int(env.action_space.n)
-    counters = {"generation": 0, "steps": 0, "seconds": 0.0}
 
-    def eval_genomes(genomes, config):
-        start = time.perf_counter()
-        seeds = generation_seeds(seed, counters["generation"], episodes)
-        for _, genome in genomes:
-            net = neat.nn.FeedForwardNetwork.create(genome, config)
-            total = 0.0
-            for s in seeds:
-                obs, _ = env.reset(seed=s)
-                while True:
-                    out = net.activate(obs)
-                    obs, reward, terminated, truncated, _ = env.step(int(np.argmax(out)))
-                    total += reward
-                    counters["steps"] += 1
-                    if terminated or truncated:
-                        break
-            genome.fitness = total / episodes
-        counters["generation"] += 1
-        counters["seconds"] += time.perf_counter() - start
+    def fitness(net, seeds) -> tuple[float, int]:
+        total, steps = 0.0, 0
+        for s in seeds:
+            obs, _ = env.reset(seed=s)
+            while True:
+                out = net.activate(obs)
+                obs, reward, terminated, truncated, _ = env.step(int(np.argmax(out)))
+                total += reward
+                steps += 1
+                if terminated or truncated:
+                    break
+        return total / len(seeds), steps
+
+    eval_genomes = TimedEval(fitness, seed, episodes)
 
     with tempfile.TemporaryDirectory(prefix="ggp-throughput-") as tmp:
         config = neat_python_config(config_path, n_inputs, n_outputs, Path(tmp))
@@ -158,7 +154,7 @@ def run_neat_python(config_path: Path, generations: int, episodes: int, seed: in
         winner = population.run(eval_genomes, generations)
         loop_seconds = time.perf_counter() - start
     env.close()
-    return Run("neat-python 2.0", counters["generation"], counters["steps"], counters["seconds"], loop_seconds, winner.fitness, [])
+    return Run("neat-python 2.0", eval_genomes.generations, eval_genomes.steps, eval_genomes.seconds, loop_seconds, winner.fitness, [])
 
 
 # ------------------------------------------------------------------ report

@@ -44,8 +44,9 @@ import numpy as np
 
 from ggp_agents import train
 from ggp_agents import evaluation
-from ggp_agents.trainer import generation_seeds, heldout_seeds
-from _tables import fmt, markdown_table  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
+from ggp_agents.trainer import heldout_seeds
+from _neat_python import TimedEval  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
+from _tables import fmt, markdown_table  # noqa: E402
 
 DEFAULT_NEAT_PYTHON_CONFIG = Path(__file__).resolve().parents[2] / "shared/reference/neat-python/config-cartpole-feedforward"
 ENV_ID = "CartPole-v1"
@@ -123,21 +124,16 @@ def run_neat_python(config, seed: int, episodes: int, max_generations: int) -> R
     import neat
 
     env = gym.make(ENV_ID, disable_env_checker=True)  # as ggp's make_env
-    counters = {"generation": 0, "steps": 0, "seconds": 0.0}
 
-    def eval_genomes(genomes, config):
-        start = time.perf_counter()
-        seeds = generation_seeds(seed, counters["generation"], episodes)
-        for _, genome in genomes:
-            net = neat.nn.FeedForwardNetwork.create(genome, config)
-            total = 0.0
-            for s in seeds:
-                r, n = play(env, net, s)
-                total += r
-                counters["steps"] += n
-            genome.fitness = total / episodes
-        counters["generation"] += 1
-        counters["seconds"] += time.perf_counter() - start
+    def fitness(net, seeds) -> tuple[float, int]:
+        total, steps = 0.0, 0
+        for s in seeds:
+            r, n = play(env, net, s)
+            total += r
+            steps += n
+        return total / len(seeds), steps
+
+    eval_genomes = TimedEval(fitness, seed, episodes)
 
     start = time.perf_counter()
     population = neat.Population(config, seed=seed)
@@ -152,8 +148,8 @@ def run_neat_python(config, seed: int, episodes: int, max_generations: int) -> R
     seconds = time.perf_counter() - start
     env.close()
     return Run(
-        seed, solved, counters["generation"], seconds, counters["steps"], train_seconds,
-        counters["steps"], counters["seconds"], float(np.mean(heldout)),
+        seed, solved, eval_genomes.generations, seconds, eval_genomes.steps, train_seconds,
+        eval_genomes.steps, eval_genomes.seconds, float(np.mean(heldout)),
     )
 
 
