@@ -73,16 +73,7 @@ class UniformStreams:
         self._version[i] += 1
         known = self._seeded.get(seed) if seed is not None else None
         if known is not None and self._version[known[0]] == known[1] and known[0] != i:
-            src, _, state = known
-            self.gens[i] = state  # made into a Generator only if this row is ever refilled
-            self.buf[i] = self.buf[src]
-            self.cur[i] = self.keep
-            self.start_states[i] = self.start_states[src]
-            self.origin[i] = -self.keep
-            if self.on_copy is not None:
-                self.on_copy(src, i)
-            elif self.on_refill is not None:
-                self.on_refill(i)
+            self._copy_rows(known[0], [i], known[2])
             return
         gen = self.gens[i] = seeding.np_random(seed)[0]
         self.start_states[i] = gen.bit_generator.state
@@ -110,20 +101,23 @@ class UniformStreams:
             self.seed(src, seed)
             if len(rows) == 1:
                 continue
-            dst = np.asarray(rows[1:])
-            state = self._seeded[seed][2]  # the generator after row src's draws (see seed)
-            self._version[dst] += 1
-            for i in rows[1:]:
-                self.gens[i] = state
-                self.start_states[i] = self.start_states[src]
-            self.buf[dst] = self.buf[src]
-            self.cur[dst] = self.keep
-            self.origin[dst] = -self.keep
-            if self.on_copy is not None:
-                self.on_copy(src, dst)
-            elif self.on_refill is not None:
-                for i in rows[1:]:
-                    self.on_refill(i)
+            self._version[rows[1:]] += 1
+            self._copy_rows(src, rows[1:], self._seeded[seed][2])  # the generator after row src's draws
+
+    def _copy_rows(self, src: int, rows: list[int], state: dict) -> None:
+        """Rows ``rows`` start as row ``src`` did when freshly seeded; ``state``: its generator after those draws."""
+        for i in rows:
+            self.gens[i] = state  # made into a Generator only if the row is ever refilled
+            self.start_states[i] = self.start_states[src]
+        dst = rows[0] if len(rows) == 1 else np.asarray(rows)
+        self.buf[dst] = self.buf[src]
+        self.cur[dst] = self.keep
+        self.origin[dst] = -self.keep
+        if self.on_copy is not None:
+            self.on_copy(src, dst)
+        elif self.on_refill is not None:
+            for i in rows:
+                self.on_refill(i)
 
     def ensure(self, idx: np.ndarray, need: int) -> None:
         """Make at least ``need`` draws readable for each sub-env in ``idx``."""
