@@ -354,9 +354,12 @@ class BatchedBackend:
         start = adapter._start if discrete else 0
         limit = self._limit
         steppers = [env.unwrapped.step if self._unwrap else env.step for env in envs]
-        # each row's input as a list of floats, what SpaceAdapter.encode gives as an array
         flat = adapter._flat_box
-        obs = [encode(o).tolist() for o in obs]
+
+        def as_list(o) -> list:  # what encode gives, as floats (a flat Box's float32 -> float64 is exact)
+            return o.tolist() if flat and type(o) is np.ndarray and o.ndim == 1 else encode(o).tolist()
+
+        obs = [as_list(o) for o in obs]
         plans = [gen.networks[gen.network_of[r]]._plan for r in rows]
         net, computed = None, []  # the batch over `computed` rows, remade when half have ended
         while rows:
@@ -390,8 +393,7 @@ class BatchedBackend:
                     else:
                         gen.fitness[r] = float(info[fitness_key])
                 else:
-                    # a flat Box observation's values as floats: what encode gives (float32 -> float64 is exact)
-                    obs[i] = o.tolist() if flat and type(o) is np.ndarray and o.ndim == 1 else encode(o).tolist()
+                    obs[i] = as_list(o)
                     keep.append(i)
             if len(keep) < len(rows):
                 rows, steppers, obs, totals, elapsed, plans = (
