@@ -155,6 +155,18 @@ class Config:
             raise ValueError(f"unknown {cls.__name__} field(s) {', '.join(unknown)}; known fields: {', '.join(sorted(known))}")
         return cls(**data)
 
+    @classmethod
+    def coerce(cls, value, what: str):
+        """``value`` as this config: an instance, a dict of fields or a .toml/.json path; ``what``
+        names the argument in the error for anything else."""
+        if isinstance(value, cls):
+            return value
+        if isinstance(value, dict):
+            return cls.from_dict(value)
+        if isinstance(value, (str, os.PathLike)):
+            return cls.load(value)
+        raise ValueError(f"{what} must be a {cls.__name__}, a dict or a .toml/.json path, got {type(value).__name__}")
+
     def replace(self, **changes):
         """A copy with ``changes`` applied (validated; unknown names are an error)."""
         return type(self).from_dict({**self.to_dict(), **changes})

@@ -168,16 +168,7 @@ def algorithm_config(algorithm: str, config=None, pop_size: int | None = None):
     if algorithm not in ALGORITHMS:
         raise ValueError(f"unknown algorithm {algorithm!r}: expected one of {', '.join(ALGORITHMS)}")
     cls = _algorithms()[algorithm][1]
-    if config is None:
-        cfg = cls()
-    elif isinstance(config, cls):
-        cfg = config
-    elif isinstance(config, dict):
-        cfg = cls.from_dict(config)
-    elif isinstance(config, (str, os.PathLike)):
-        cfg = cls.load(config)
-    else:
-        raise ValueError(f"config for {algorithm} must be a {cls.__name__}, a dict or a .toml/.json path, got {type(config).__name__}")
+    cfg = cls() if config is None else cls.coerce(config, f"config for {algorithm}")
     if pop_size is not None:
         cfg = cfg.replace(pop_size=pop_size)
     return cfg
@@ -189,13 +180,7 @@ def _selfplay_config(value):
         return None
     from ggp_agents.selfplay import SelfPlayConfig
 
-    if isinstance(value, SelfPlayConfig):
-        return value
-    if isinstance(value, dict):
-        return SelfPlayConfig.from_dict(value)
-    if isinstance(value, (str, os.PathLike)):
-        return SelfPlayConfig.load(value)
-    raise ValueError(f"selfplay must be a SelfPlayConfig, a dict or a .toml/.json path, got {type(value).__name__}")
+    return SelfPlayConfig.coerce(value, "selfplay")
 
 
 def _default_run_dir(env_id: str, algorithm: str, seed: int) -> Path:
@@ -355,7 +340,7 @@ class _Run:
                 result = backend.evaluate(networks, seeds)
                 species = getattr(strategy, "species", None)  # the species these candidates were in
                 species_sizes = None if species is None else {str(sp.key): len(sp.members) for sp in species}
-                top = self._top_candidate(candidates, result.fitnesses)
+                top = self._top_candidate(candidates, result.fitnesses)  # as data before tell: it may reuse their storage
                 strategy.tell(result.fitnesses)
                 validation_steps = self.update_champion(top, networks, backend)
                 result.steps += validation_steps

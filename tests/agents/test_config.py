@@ -62,3 +62,15 @@ def test_corrupt_file_is_a_clear_error(tmp_path):
         Demo.load(tmp_path / "c.json")
     with pytest.raises(ValueError, match="expected .toml or .json"):
         Demo().save(tmp_path / "c.yaml")
+
+
+def test_coerce_takes_an_instance_a_dict_or_a_file_and_names_the_argument_otherwise(tmp_path):
+    from ggp_agents.neat import NEATConfig
+
+    cfg = NEATConfig(pop_size=30)
+    assert NEATConfig.coerce(cfg, "config") is cfg
+    assert NEATConfig.coerce({"pop_size": 30}, "config") == cfg
+    cfg.save(tmp_path / "c.toml")
+    assert NEATConfig.coerce(tmp_path / "c.toml", "config") == cfg
+    with pytest.raises(ValueError, match="config for neat must be a NEATConfig, a dict or a .toml/.json path, got int"):
+        NEATConfig.coerce(3, "config for neat")
