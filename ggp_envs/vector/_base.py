@@ -193,10 +193,11 @@ class GameVectorEnv(VectorEnv):
         self._all.flags.writeable = False
 
     # ------------------------------------------------------------ per-game rules
-    def _seed_env(self, i: int, seed: int | None) -> None:  # pragma: no cover - every game overrides it
+    def _seed_env(self, i: int, seed: int | None) -> None:  # pragma: no cover - a game overrides it or _seed_envs
         raise NotImplementedError
 
     def _seed_envs(self, idx: list[int], seeds: list[int | None]) -> None:
+        """Seed the sub-envs ``idx``; one at a time through ``_seed_env`` unless a game does them together."""
         for i, seed in zip(idx, seeds):
             self._seed_env(i, seed)
 

@@ -126,9 +126,6 @@ class FlappyBirdVectorEnv(GameVectorEnv):
     def _copy_table(self, src, dst):
         self._table[dst] = self._table[src]
 
-    def _seed_env(self, i, seed):
-        self._streams.seed(i, seed)
-
     def _seed_envs(self, idx, seeds):
         self._streams.seed_many(idx, seeds)
 

@@ -138,9 +138,6 @@ class SnakeVectorEnv(GameVectorEnv):
         self._start_cols = (grids.transpose(0, 2, 1) * self._bit).sum(axis=2, dtype=np.uint64)
 
     # -------------------------------------------------------------------- rules
-    def _seed_env(self, i, seed):
-        self._streams.seed(i, seed)
-
     def _seed_envs(self, idx, seeds):
         self._streams.seed_many(idx, seeds)
 
