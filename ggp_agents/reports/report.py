@@ -38,7 +38,7 @@ import numpy as np
 from ggp_agents.champion import Champion, load_champion
 from ggp_agents.config import atomic_write_text, read_json_object
 from ggp_agents.evaluation.serial import evaluate_candidate
-from ggp_agents.reports._optional import require
+from ggp_agents.reports._format import CSS, column, duration, figure, generation_axis, integer_axis, md_cell, number, save_figure
 from ggp_agents.reports.drawing import draw_network, network_graph
 from ggp_agents.reports.record import record, render_modes
 from ggp_agents.training.seeds import heldout_seeds
@@ -77,16 +77,16 @@ def _read_log(path: Path) -> list[dict]:
     except UnicodeDecodeError as e:
         raise ValueError(f"{path} is not a valid training log: {e}") from None
     rows = []
-    for number, line in enumerate(text.splitlines(), 1):
+    for line_no, line in enumerate(text.splitlines(), 1):
         if not line.strip():
             continue
         try:
             row = json.loads(line)
         except json.JSONDecodeError as e:
-            raise ValueError(f"{path}, line {number}, is not valid JSON ({e}): the training log is corrupt") from None
+            raise ValueError(f"{path}, line {line_no}, is not valid JSON ({e}): the training log is corrupt") from None
         missing = [k for k in _LOG_KEYS if not isinstance(row, dict) or k not in row]
         if missing:
-            raise ValueError(f"{path}, line {number}, lacks field(s) {', '.join(missing)}: not a ggp training log")
+            raise ValueError(f"{path}, line {line_no}, lacks field(s) {', '.join(missing)}: not a ggp training log")
         rows.append(row)
     if not rows:
         raise ValueError(f"{path} holds no generation yet: train the run first")
@@ -115,26 +115,6 @@ def load_run(run_dir: str | os.PathLike) -> Run:
 
 
 # ------------------------------------------------------------------------------ numbers
-def _num(x, digits: int = 6) -> str:
-    if x is None:
-        return "n/a"
-    if isinstance(x, (int, np.integer)) and not isinstance(x, bool):
-        return f"{int(x):,}"
-    x = float(x)
-    return "n/a" if math.isnan(x) else format(x, f".{digits}g")
-
-
-def _duration(seconds) -> str:
-    if seconds is None:
-        return "n/a"
-    s = float(seconds)
-    if s < 60:
-        return f"{s:.1f} s"
-    m, s = divmod(round(s), 60)
-    h, m = divmod(m, 60)
-    return f"{h} h {m} min {s} s" if h else f"{m} min {s} s"
-
-
 def heldout(run: Run, episodes: int | None) -> dict | None:
     """``{"episodes", "mean", "std", "measured"}`` of the champion on fresh seeds, or None.
 
@@ -163,23 +143,26 @@ def _stopped_by(summary: dict, train: dict) -> str:
         return "not finished (no summary.json)"
     confirmation = summary.get("champion_confirmation")
     if summary["stopped_by"] == "fitness_threshold" and confirmation is not None:
-        return f"fitness_threshold (confirmed: {_num(confirmation)} on {_num(train.get('confirmation_episodes'))} fresh confirmation seeds)"
+        return f"fitness_threshold (confirmed: {number(confirmation)} on {number(train.get('confirmation_episodes'))} fresh confirmation seeds)"
     return summary["stopped_by"]
 
 
 def _verdict(threshold: float, held: dict | None, summary: dict) -> str:
     """Solved only when the held-out mean reaches the threshold; says when it falls short of a threshold the run stopped on."""
-    t = _num(threshold)
+    t = number(threshold)
     if held is None or held["mean"] is None or math.isnan(held["mean"]):
         return f"{t}: not checked on held-out seeds"
-    mean = _num(held["mean"])
+    mean = number(held["mean"])
     if held["mean"] >= threshold:
         return f"{t}: solved (held-out {mean} ≥ {t})"
     text = f"{t}: not solved (held-out {mean} < {t})"
     if summary.get("stopped_by") == "fitness_threshold":
         confirmation = summary.get("champion_confirmation")
-        figure = f"its confirmation mean {_num(confirmation)}" if confirmation is not None else f"its training fitness {_num(summary.get('fitness'))}"
-        text += f"; the run stopped on it: {figure} overstated the champion"
+        if confirmation is not None:
+            what = f"its confirmation mean {number(confirmation)}"
+        else:
+            what = f"its training fitness {number(summary.get('fitness'))}"
+        text += f"; the run stopped on it: {what} overstated the champion"
     return text
 
 
@@ -199,26 +182,26 @@ def summary_rows(run: Run, held: dict | None) -> list[tuple[str, str]]:
         ("Environment", run.config["env_id"]),
         ("Env arguments", json.dumps(run.config["env_kwargs"], sort_keys=True) if run.config["env_kwargs"] else "(defaults)"),
         ("Algorithm", run.algorithm.upper()),
-        ("Population", _num(run.config["algorithm_config"].get("pop_size"))),
-        ("Episodes per candidate", _num(train.get("episodes"))),
+        ("Population", number(run.config["algorithm_config"].get("pop_size"))),
+        ("Episodes per candidate", number(train.get("episodes"))),
         ("Fitness", f"info[{train['fitness_key']!r}] at episode end" if train.get("fitness_key") else "episode return"),
-        ("Seed", _num(train.get("seed"))),
-        ("Generations", _num(generations)),
-        ("Evaluations", _num(evaluations)),
-        ("Env steps", _num(env_steps)),
-        ("Wall time", _duration(elapsed)),
+        ("Seed", number(train.get("seed"))),
+        ("Generations", number(generations)),
+        ("Evaluations", number(evaluations)),
+        ("Env steps", number(env_steps)),
+        ("Wall time", duration(elapsed)),
         ("Stopped by", _stopped_by(s, train)),
-        ("Best training fitness", _num(best)),
+        ("Best training fitness", number(best)),
     ]
     validation = s.get("champion_validation", last.get("champion_validation"))
     if validation is not None:
-        rows.append(("Champion validation", f"{_num(validation)} (mean over {_num(train.get('validation_episodes'))} validation seeds, "
+        rows.append(("Champion validation", f"{number(validation)} (mean over {number(train.get('validation_episodes'))} validation seeds, "
                                             "the ones it was chosen on)"))
     if held is None:
         rows.append(("Held-out fitness", "not measured"))
     else:
         how = "measured for this report" if held["measured"] else "from champion.json"
-        rows.append(("Held-out fitness", f"{_num(held['mean'])} ± {_num(held['std'])} (mean ± std over {held['episodes']} fresh seeds, {how})"))
+        rows.append(("Held-out fitness", f"{number(held['mean'])} ± {number(held['std'])} (mean ± std over {held['episodes']} fresh seeds, {how})"))
     threshold = run.config.get("fitness_threshold")
     if threshold is not None:
         rows.append(("Threshold", _verdict(threshold, held, s)))
@@ -230,47 +213,29 @@ def summary_rows(run: Run, held: dict | None) -> list[tuple[str, str]]:
 
 
 # ------------------------------------------------------------------------------ plots
-def _figure(width: float = 7.0, height: float = 3.6):
-    Figure = require("matplotlib.figure", "plotting reports").Figure
-    return Figure(figsize=(width, height), layout="constrained")
 
 
-def _generation_axis(ax) -> None:
-    ax.xaxis.set_major_locator(require("matplotlib.ticker", "plotting reports").MaxNLocator(integer=True))
-    ax.set_xlabel("generation")
-    ax.grid(alpha=0.3)
 
 
-def _save(fig, path: Path) -> Path:
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
-    try:
-        fig.savefig(tmp, format=path.suffix[1:], dpi=120)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
 
 
-def _column(rows: list[dict], key: str) -> np.ndarray:
-    return np.array([np.nan if r.get(key) is None else float(r[key]) for r in rows], dtype=np.float64)
 
 
 def plot_fitness(rows: list[dict], path: Path) -> Path:
-    g = _column(rows, "generation")
-    best, mean, std = _column(rows, "best"), _column(rows, "mean"), _column(rows, "std")
-    fig = _figure()
+    g = column(rows, "generation")
+    best, mean, std = column(rows, "best"), column(rows, "mean"), column(rows, "std")
+    fig = figure()
     ax = fig.add_subplot()
     ax.fill_between(g, mean - std, mean + std, color="#9ecae1", alpha=0.5, label="mean ± std", linewidth=0)
     ax.plot(g, mean, color="#3182bd", label="mean")
     ax.plot(g, best, color="#e6550d", label="best")
     if any("best_so_far" in r for r in rows):
-        ax.plot(g, _column(rows, "best_so_far"), color="#636363", linestyle="--", linewidth=1, label="best so far")
-    _generation_axis(ax)
+        ax.plot(g, column(rows, "best_so_far"), color="#636363", linestyle="--", linewidth=1, label="best so far")
+    generation_axis(ax)
     ax.set_ylabel("fitness")
     ax.set_title("Fitness per generation")
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def species_sizes(rows: list[dict]) -> tuple[list[str], np.ndarray] | None:
@@ -283,8 +248,8 @@ def species_sizes(rows: list[dict]) -> tuple[list[str], np.ndarray] | None:
 
 
 def plot_species(rows: list[dict], path: Path) -> Path:
-    g = _column(rows, "generation")
-    fig = _figure()
+    g = column(rows, "generation")
+    fig = figure()
     ax = fig.add_subplot()
     stacked = species_sizes(rows)
     if stacked is not None:
@@ -295,33 +260,33 @@ def plot_species(rows: list[dict], path: Path) -> Path:
         if len(ids) <= 12:
             ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     else:
-        ax.step(g, _column(rows, "species"), where="mid", color="#756bb1")
+        ax.step(g, column(rows, "species"), where="mid", color="#756bb1")
         ax.set_ylabel("species")
         ax.set_title("Number of species per generation")
-    ax.yaxis.set_major_locator(require("matplotlib.ticker", "plotting reports").MaxNLocator(integer=True))
-    _generation_axis(ax)
-    return _save(fig, path)
+    integer_axis(ax.yaxis)
+    generation_axis(ax)
+    return save_figure(fig, path)
 
 
 def plot_network_size(rows: list[dict], path: Path) -> Path:
-    g = _column(rows, "generation")
-    fig = _figure(7.0, 4.2)
+    g = column(rows, "generation")
+    fig = figure(7.0, 4.2)
     top, bottom = fig.subplots(2, 1, sharex=True)
-    top.plot(g, _column(rows, "hidden_nodes_mean"), color="#31a354")
+    top.plot(g, column(rows, "hidden_nodes_mean"), color="#31a354")
     top.set_ylabel("hidden nodes")
     top.set_title("Network size per generation (population mean)")
-    bottom.plot(g, _column(rows, "connections_mean"), color="#8c6d31")
+    bottom.plot(g, column(rows, "connections_mean"), color="#8c6d31")
     bottom.set_ylabel("connections")
-    _generation_axis(top)
-    _generation_axis(bottom)
+    generation_axis(top)
+    generation_axis(bottom)
     top.set_xlabel("")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_win_rates(rows: list[dict], path: Path) -> Path:
     """Self-play: the generation's best against the computer paddle and the hall of fame."""
-    g = _column(rows, "generation")
-    fig = _figure(7.0, 3.4)
+    g = column(rows, "generation")
+    fig = figure(7.0, 3.4)
     ax = fig.subplots()
     for key, label, color in (("win_rate_computer", "vs computer paddle", "#e6550d"),
                               ("win_rate_hall_of_fame", "vs hall of fame", "#3182bd")):
@@ -331,8 +296,8 @@ def plot_win_rates(rows: list[dict], path: Path) -> Path:
     ax.set_ylabel("win rate")
     ax.set_title("Win rate of each generation's best")
     ax.legend(loc="lower right", fontsize=8)
-    _generation_axis(ax)
-    return _save(fig, path)
+    generation_axis(ax)
+    return save_figure(fig, path)
 
 
 # ------------------------------------------------------------------------------ documents
@@ -343,13 +308,11 @@ class _Section:
     text: str = ""
 
 
-def _md_cell(value) -> str:
-    return str(value).replace("|", "\\|")
 
 
 def _markdown(title: str, rows, sections: list[_Section], base: Path) -> str:
     out = [f"# {title}", "", "| | |", "|---|---|"]
-    out += [f"| {label} | {_md_cell(value)} |" for label, value in rows]
+    out += [f"| {label} | {md_cell(value)} |" for label, value in rows]
     for s in sections:
         out += ["", f"## {s.title}", ""]
         if s.text:
@@ -362,15 +325,6 @@ def _markdown(title: str, rows, sections: list[_Section], base: Path) -> str:
 
 
 _MIME = {".png": "image/png", ".gif": "image/gif", ".svg": "image/svg+xml"}
-_CSS = """
-body { font-family: system-ui, -apple-system, 'Segoe UI', Helvetica, Arial, sans-serif; max-width: 60rem;
-       margin: 2rem auto; padding: 0 1rem; color: #222; line-height: 1.45; }
-table { border-collapse: collapse; margin: 1rem 0; }
-td { border-bottom: 1px solid #ddd; padding: 0.3rem 0.8rem; vertical-align: top; }
-td:first-child { font-weight: 600; white-space: nowrap; }
-img { max-width: 100%; height: auto; display: block; margin: 0.5rem 0 1.5rem; }
-footer { color: #777; font-size: 0.85rem; margin-top: 2rem; }
-"""
 
 
 def _data_uri(path: Path) -> str:
@@ -382,7 +336,7 @@ def _html(title: str, rows, sections: list[_Section], version: str) -> str:
     out = [
         "<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
         '<meta name="viewport" content="width=device-width, initial-scale=1">',
-        f"<title>{e(title)}</title>", f"<style>{_CSS}</style>", "</head>", "<body>", f"<h1>{e(title)}</h1>", "<table>",
+        f"<title>{e(title)}</title>", f"<style>{CSS}</style>", "</head>", "<body>", f"<h1>{e(title)}</h1>", "<table>",
     ]
     out += [f"<tr><td>{e(label)}</td><td>{e(str(value))}</td></tr>" for label, value in rows]
     out.append("</table>")
