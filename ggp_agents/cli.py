@@ -7,6 +7,8 @@
     ggp resume RUN_DIR [--generations N]   continue a run from its last checkpoint
     ggp eval CHAMPION [--episodes N]       fitness of a saved champion on seeds S, S+1, ...
     ggp play CHAMPION [--episodes N]       watch a champion play in a window
+    ggp report RUN_DIR [RUN_DIR ...]       a report of one run, or one comparing several
+    ggp runs [DIR]                         the runs under DIR (default runs/), one line each
 
 Exit codes: 0 done; 1 the work failed (a corrupt or foreign file, an env that cannot be made,
 an evaluation that failed); 2 the command line is wrong (an unknown option, env id or choice, a
@@ -239,9 +241,15 @@ def cmd_train(args) -> int:
         settings["generations"] = None  # a time budget alone: no generation limit
     algorithm = settings.pop("algorithm", "neat")
     config = _algorithm_config(algorithm, args.config, args.pop_size)
+    out = args.out
+    if out is None:  # say where the run goes before it starts (the summary says it again at the end)
+        from ggp_agents.training.trainer import default_run_dir
+
+        out = default_run_dir(args.env_id, algorithm, settings.get("seed", _train_fields()["seed"].default))
+        print(f"run directory: {out} (--out DIR chooses another)", flush=True)
     start = time.perf_counter()
     result = train(
-        args.env_id, algorithm, config=config, env_kwargs=env_kwargs, out=args.out, progress=not args.quiet,
+        args.env_id, algorithm, config=config, env_kwargs=env_kwargs, out=out, progress=not args.quiet,
         selfplay=args.selfplay_config, **settings
     )
     _print_summary(result, time.perf_counter() - start)
@@ -491,8 +499,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--seed", type=int, metavar="S", default=0, help="reset seed of the first episode (default: %(default)s)")
         p.set_defaults(func=func)
 
+    from ggp_agents.reports import compare, listing
     from ggp_agents.reports.record import add_record_arguments, run_record
-    from ggp_agents.reports.report import add_report_arguments, run_report
 
     p = sub.add_parser("record", help="record a champion playing to MP4 or GIF, headless",
                        description="Play CHAMPION in rgb_array mode with no display and write an MP4 or a GIF with the "
@@ -500,12 +508,25 @@ def build_parser() -> argparse.ArgumentParser:
     add_record_arguments(p)
     p.set_defaults(func=lambda args: run_record(args) and 0)
 
-    p = sub.add_parser("report", help="write report.html and report.md for a run directory",
-                       description="Write a self-contained report.html and a report.md into RUN_DIR: summary table, "
+    p = sub.add_parser("report", help="write report.html and report.md for a run directory, or one comparing several runs",
+                       description="One RUN_DIR: write a self-contained report.html and a report.md into it: summary table, "
                        "fitness curve, species and network size over time, the champion's network and a GIF of it "
-                       "playing (needs the report extra: pip install 'ggp[report]').")
-    add_report_arguments(p)
-    p.set_defaults(func=lambda args: run_report(args) and 0)
+                       "playing. Several (or a glob pattern matching several): write one report comparing them into --out: "
+                       "a summary table, fitness curves overlaid (mean and min-max band over the seeds of runs that differ only "
+                       "in the seed), time to threshold, held-out scores, network sizes and species. Needs the report extra: "
+                       "pip install 'ggp[report]'.",
+                       epilog="examples:\n  ggp report runs/flappy\n  ggp report runs/flappy-a runs/flappy-b\n"
+                       "  ggp report 'runs/flappy-*' --out runs/flappy-compare",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    compare.add_arguments(p)
+    p.set_defaults(func=lambda args: compare.run_command(args) and 0)
+
+    p = sub.add_parser("runs", help="list the run directories under DIR, one line each",
+                       description="List the run directories under DIR (default runs/), oldest first: env, algorithm, seed, "
+                       "generations, the champion's training fitness, its held-out mean, the threshold and whether it was solved; "
+                       "runs still training or interrupted are shown as such.")
+    listing.add_runs_arguments(p)
+    p.set_defaults(func=lambda args: listing.run_runs(args) and 0)
 
     return parser
 

@@ -102,7 +102,8 @@ def _selfplay_config(value):
     return None if value is None else SelfPlayConfig.coerce(value, "selfplay")
 
 
-def _default_run_dir(env_id: str, algorithm: str, seed: int) -> Path:
+def default_run_dir(env_id: str, algorithm: str, seed: int) -> Path:
+    """Where a run goes without ``out``: ``runs/<env>-<algorithm>-seed<seed>-<time>``."""
     name = re.sub(r"[^A-Za-z0-9_.-]+", "-", env_id.split(":")[-1]).strip("-")
     stamp = time.strftime("%Y%m%d-%H%M%S")
     return Path("runs") / f"{name}-{algorithm}-seed{seed}-{stamp}"
@@ -396,7 +397,7 @@ def train(
     cfg = TrainConfig.from_dict({**settings, "algorithm": algorithm})
     algo_cfg = algorithm_config(cfg.algorithm, config, pop_size)
     env_kwargs = dict(env_kwargs or {})
-    run_dir = Path(out) if out is not None else _default_run_dir(env_id, cfg.algorithm, cfg.seed)
+    run_dir = Path(out) if out is not None else default_run_dir(env_id, cfg.algorithm, cfg.seed)
     if (run_dir / "config.json").exists():
         raise FileExistsError(f"{run_dir} already holds a run; continue it with `ggp resume {run_dir}` or choose another --out")
     run = _Run(run_dir, env_id, env_kwargs, cfg, algo_cfg, progress, _selfplay_config(selfplay))
