@@ -61,7 +61,10 @@ def expand_runs(patterns: list[str]) -> tuple[list[Path], list[Path]]:
     skipped: list[Path] = []
     for pattern in patterns:
         if not _GLOB.search(pattern):
-            found.append(Path(pattern))
+            path = Path(pattern)
+            if path.is_dir() and not (path / "config.json").exists():
+                raise ValueError(f"{path} is not a run directory: it holds no config.json (the file `ggp train` writes first)")
+            found.append(path)
             continue
         matches = sorted(Path(m) for m in glob.glob(os.path.expanduser(pattern)))
         if not matches:
