@@ -40,6 +40,11 @@ Bars (issue 7) on 20 held-out episodes:
 
 A bar that is not met reports the best metric any check reached and the time spent.
 
+The runs are ordinary run directories (``train`` then ``resume``), in a temporary folder or
+``--out DIR``: ``ggp runs DIR`` lists them and ``ggp report 'DIR/ggp-Pong-v0-seed*'`` compares
+the seeds of one env. They hold no held-out figures (``heldout_episodes=0``: this script checks
+its bars itself, and the bars are not fitness thresholds) and no threshold (``inf``: never stop on it).
+
 Output: the command line and machine note, then a markdown table on stdout, a row printed as
 soon as each env is done; progress (one line per check) goes to stderr.
 """
@@ -220,7 +225,8 @@ def main(argv=None) -> int:
     parser.add_argument("--envs", nargs="+", default=list(BARS), metavar="ENV_ID", help=f"envs to run (default: all of {', '.join(BARS)})")
     parser.add_argument("--seeds", type=int, default=3, help="seeds 0 .. N-1 per env (default 3); the row is their median")
     parser.add_argument("--budget-scale", type=float, default=1.0, help="multiply every time budget (e.g. 0.1 for a quick check)")
-    parser.add_argument("--out", type=Path, default=None, help="directory for the run directories (default: a new temporary one)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="directory for the run directories, which `ggp report` and `ggp runs` read (default: a new temporary one)")
     parser.add_argument("--min-chunk-seconds", type=float, default=MIN_CHUNK_SECONDS,
                         help=f"train at least this long between held-out checks (default {MIN_CHUNK_SECONDS:g}); "
                         "smaller resolves fast runs better, at the cost of more checks")

@@ -2,6 +2,7 @@
 
     python benchmarks/xor.py                      # 100 runs each, at most 300 generations
     python benchmarks/xor.py --runs 10 --algorithms cne neat-python
+    python benchmarks/xor.py --runs 10 --algorithms neat cne --out runs/xor && ggp report 'runs/xor/xor-*'
 
 Run ``r`` of every algorithm uses seed ``r`` (0 .. N-1). Per algorithm it prints the success
 rate, the evaluations to solve (generations times population size, up to and including the
@@ -20,22 +21,33 @@ Success criteria:
 neat-python is seeded through ``Population(config, seed=...)`` (it seeds the global ``random``
 module, the only source of randomness it uses) and evaluated exactly as its XOR example does
 (``FeedForwardNetwork.activate`` on each case, fitness 4 - SSE). Requires the ``bench`` extra.
+
+``--out DIR`` also writes each of our runs as an ordinary run directory,
+``DIR/xor-<neat|cne>-<solved|threshold>-seed<S>`` (config.json, log.jsonl with the trainer's log
+rows, summary.json; no champion.json, XOR being no Gymnasium env): ``ggp runs DIR`` lists them,
+``ggp report 'DIR/xor-*'`` compares them. neat-python's runs are not written.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import shlex
 import statistics
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import SimpleNamespace
 
 from _tables import fmt, markdown_table  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
 
 from ggp_agents.cne import CNE, CNEConfig
+from ggp_agents.config import atomic_write_text
 from ggp_agents.problems.xor import XOR_INPUTS, XOR_TARGETS, evaluate_xor, solve_xor
+from ggp_agents.training import TrainConfig
+from ggp_agents.training.files import RunFiles
+from ggp_agents.training.trainer import log_row
 
 DEFAULT_NEAT_PYTHON_CONFIG = Path(__file__).resolve().parents[2] / "shared/reference/neat-python/config-xor-feedforward"
 THRESHOLD = 3.9
@@ -75,31 +87,75 @@ class Result:
 
 
 # ------------------------------------------------------------------ our algorithms
-def run_until_threshold(strategy, max_generations: int) -> tuple[bool, int, int]:
+def run_until_threshold(strategy, max_generations: int, on_generation=None) -> tuple[bool, int, int]:
     """Like :func:`solve_xor`, but a run ends when the best fitness reaches ``THRESHOLD``."""
     evaluations = 0
     for generation in range(1, max_generations + 1):
         candidates = strategy.ask()
-        fitnesses, _ = evaluate_xor([strategy.network(c) for c in candidates])
+        networks = [strategy.network(c) for c in candidates]
+        fitnesses, _ = evaluate_xor(networks)
         evaluations += len(candidates)
-        strategy.tell(fitnesses)
+        metrics = strategy.tell(fitnesses)
+        if on_generation is not None:
+            on_generation(networks, fitnesses, metrics)
         if max(fitnesses) >= THRESHOLD:
             return True, generation, evaluations
     return False, max_generations, evaluations
 
 
-def run_ours(name: str, make_strategy, runs: int, max_generations: int, criterion: str) -> Result:
+class RunDirectory:
+    """One of our XOR runs written as an ordinary run directory (config.json, log.jsonl, summary.json)
+    that ``ggp report`` and ``ggp runs`` read: the log rows are the trainer's own (``log_row``).
+    There is no champion.json (XOR is no Gymnasium env) and no held-out figure; ``solved`` is the run's criterion."""
+
+    def __init__(self, path: Path, strategy, seed: int, max_generations: int, criterion: str):
+        self.files, self.strategy = RunFiles(path), strategy
+        if (path / "config.json").exists():
+            raise FileExistsError(f"{path} already holds a run; choose another --out")
+        train = TrainConfig(algorithm=type(strategy).__name__.lower(), seed=seed, generations=max_generations, episodes=1,
+                            heldout_episodes=0, validation_episodes=0, validation_top=0, confirmation_episodes=0)
+        self.files.write_config({
+            "env_id": "XOR", "env_kwargs": {}, "train": train.to_dict(), "algorithm_config": strategy.config.to_dict(),
+            "selfplay_config": None, "fitness_threshold": THRESHOLD if criterion == "threshold" else None,
+            "problem": f"benchmarks/xor.py, criterion {criterion!r}: fitness 4 - SSE over the four cases",
+        })
+        self.evaluations, self.elapsed, self.last = 0, 0.0, time.perf_counter()
+
+    def __call__(self, networks, fitnesses, metrics) -> None:
+        now = time.perf_counter()
+        seconds, self.last = now - self.last, now
+        self.evaluations += len(networks)
+        self.elapsed += seconds
+        best = self.strategy.best_fitness
+        totals = {"best_so_far": best, "champion_fitness": best, "champion_validation": None, "champion_confirmation": None,
+                  "threshold_confirmed": None, "evaluations": self.evaluations, "env_steps": 0, "elapsed": self.elapsed}
+        result = SimpleNamespace(fitnesses=fitnesses, steps=0)
+        self.files.append_log(log_row(self.strategy.generation, networks, result, seconds, metrics or {}, totals))
+
+    def finish(self, solved: bool) -> None:
+        summary = {"fitness": self.strategy.best_fitness, "heldout_mean": None, "heldout_std": None, "solved": solved,
+                   "generations": self.strategy.generation, "evaluations": self.evaluations, "env_steps": 0, "elapsed": self.elapsed,
+                   "stopped_by": "solved" if solved else "generations"}
+        atomic_write_text(self.files.run_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+
+
+def run_ours(name: str, make_strategy, runs: int, max_generations: int, criterion: str, out: Path | None = None) -> Result:
     result = None
     for seed in range(runs):
         strategy = make_strategy(seed)
         if result is None:
             result = Result(name, criterion, strategy.config.pop_size)
+        log = None
+        if out is not None:
+            log = RunDirectory(out / f"xor-{type(strategy).__name__.lower()}-{criterion}-seed{seed}", strategy, seed, max_generations, criterion)
         start = time.perf_counter()
         if criterion == "solved":
-            solved, generations, evaluations = solve_xor(strategy, max_generations)
+            solved, generations, evaluations = solve_xor(strategy, max_generations, log)
         else:
-            solved, generations, evaluations = run_until_threshold(strategy, max_generations)
+            solved, generations, evaluations = run_until_threshold(strategy, max_generations, log)
         seconds = time.perf_counter() - start
+        if log is not None:
+            log.finish(solved)
         hidden = None
         if solved:  # the solving generation was told, so strategy.best is its winner
             net = strategy.network(strategy.best)
@@ -192,6 +248,9 @@ def main(argv: list[str] | None = None) -> int:
         "--criterion", choices=["solved", "threshold", "both"], default="both",
         help="success criterion for ours: all outputs on the right side of 0.5, best fitness >= 3.9, or both",
     )
+    parser.add_argument("--out", type=Path, default=None, metavar="DIR",
+                        help="also write each of our runs as a run directory in DIR (xor-<algorithm>-<criterion>-seed<S>) for "
+                        "`ggp report 'DIR/xor-neat-*'` and `ggp runs DIR`; the log writes add to the times measured")
     parser.add_argument("--neat-python-config", type=Path, default=DEFAULT_NEAT_PYTHON_CONFIG, help="neat-python config file")
     args = parser.parse_args(argv)
     if args.runs < 1 or args.max_generations < 1:
@@ -223,7 +282,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, make in ours:
         for criterion in criteria:
             label = "solved" if criterion == "solved" else f"fitness>={THRESHOLD:g}"
-            results.append(run_ours(name, make, args.runs, args.max_generations, criterion))
+            results.append(run_ours(name, make, args.runs, args.max_generations, criterion, args.out))
             results[-1].criterion = label
 
     for r in results:

@@ -52,7 +52,7 @@ def evaluate_xor(networks: list[Network]) -> tuple[list[float], list[bool]]:
     return fitnesses, np.all((out > 0.5) == (XOR_TARGETS > 0.5), axis=1).tolist()
 
 
-def solve_xor(strategy, max_generations: int) -> tuple[bool, int, int]:
+def solve_xor(strategy, max_generations: int, on_generation=None) -> tuple[bool, int, int]:
     """Run ``strategy`` on XOR until a candidate solves it or ``max_generations`` pass.
 
     Returns ``(solved, generations, evaluations)``: ``generations`` counts the generations
@@ -62,15 +62,20 @@ def solve_xor(strategy, max_generations: int) -> tuple[bool, int, int]:
     to the strategy, so ``strategy.best`` is at least as fit as that solver afterwards.
 
     A generation is evaluated in one batched forward pass (:func:`evaluate_xor`).
+    ``on_generation(networks, fitnesses, metrics)``, when given, is called after each ``tell``
+    with what ``tell`` returned (``benchmarks/xor.py --out`` logs the run with it).
     """
     if isinstance(max_generations, bool) or not isinstance(max_generations, (int, np.integer)) or max_generations < 1:
         raise ValueError(f"invalid max_generations={max_generations!r}: expected an integer >= 1")
     evaluations = 0
     for generation in range(1, int(max_generations) + 1):
         candidates = strategy.ask()
-        fitnesses, solved = evaluate_xor([strategy.network(c) for c in candidates])
+        networks = [strategy.network(c) for c in candidates]
+        fitnesses, solved = evaluate_xor(networks)
         evaluations += len(candidates)
-        strategy.tell(fitnesses)
+        metrics = strategy.tell(fitnesses)
+        if on_generation is not None:
+            on_generation(networks, fitnesses, metrics)
         if any(solved):
             return True, generation, evaluations
     return False, int(max_generations), evaluations

@@ -8,8 +8,8 @@ things, their images as PNG files in ``report_files/`` beside them, linked by re
 - a summary table, one row per run: env, algorithm, seed, generations, the champion's training
   fitness, its held-out mean ± std, solved (held-out mean ≥ threshold), training time, why it stopped;
 - a table of the *groups*: runs that share env, env arguments, algorithm, algorithm config and
-  training settings apart from the seed (and apart from the stop settings and where candidates
-  are evaluated: :data:`NOT_THE_EXPERIMENT`) form a group, whose curves are drawn as the mean over
+  training settings and threshold apart from the seed (and apart from the budgets and where
+  candidates are evaluated: :data:`NOT_THE_EXPERIMENT`) form a group, whose curves are drawn as the mean over
   its runs with a min-max band; the table says in which settings groups of one env differ;
 - per env (runs of different envs are compared env by env, with a note): the best and mean
   fitness of each generation against generations and against evaluations; the time to the
@@ -43,8 +43,9 @@ from ggp_agents.reports.report import Run, heldout, load_run, write_report
 __all__ = ["NOT_THE_EXPERIMENT", "Group", "add_arguments", "band", "expand_runs", "group_runs", "run_command", "write_comparison"]
 
 FILES = "report_files"
-#: Training settings in which runs of one group may differ: the seed, the stop settings, where
-#: candidates are evaluated (every backend gives the same fitnesses) and the checkpoints.
+#: Training settings in which runs of one group may differ: the seed, the budgets (generations, time
+#: limit; the fitness threshold does split groups), where candidates are evaluated (every backend
+#: gives the same fitnesses) and the checkpoints.
 NOT_THE_EXPERIMENT = ("seed", "generations", "time_limit", "backend", "workers", "address", "checkpoint_every", "keep_checkpoints")
 _GLOB = re.compile(r"[*?\[]")
 
@@ -121,11 +122,11 @@ def _flatten(data: dict, prefix: str = "") -> dict:
 
 def experiment(run: Run) -> dict:
     """What a run's group is made of: env, env arguments, algorithm, its config, the training settings
-    apart from :data:`NOT_THE_EXPERIMENT`, the self-play config."""
+    apart from :data:`NOT_THE_EXPERIMENT`, the self-play config, the fitness threshold."""
     c = run.config
     train = {k: v for k, v in c["train"].items() if k not in NOT_THE_EXPERIMENT}
     return {"env_id": c["env_id"], "env_kwargs": c["env_kwargs"], "train": train, "algorithm_config": c["algorithm_config"],
-            "selfplay_config": c.get("selfplay_config")}
+            "selfplay_config": c.get("selfplay_config"), "fitness_threshold": c.get("fitness_threshold")}
 
 
 def group_runs(entries: list[Entry]) -> list[Group]:
@@ -329,7 +330,7 @@ def _group_row(group: Group, others: list[Group]) -> list[str]:
 
 def _network_row(e: Entry) -> list[str]:
     last = e.run.log[-1]
-    champion = "n/a (not finished)"
+    champion = "n/a (no champion.json)"
     if e.run.champion is not None:
         net = e.run.champion.network
         champion = f"{net.n_inputs} in, {net.n_nodes - net.n_outputs} hidden, {net.n_outputs} out, {net.n_connections} connections"
@@ -445,7 +446,7 @@ def write_comparison(run_dirs: list[str | os.PathLike], out: str | os.PathLike |
                   "reaches the threshold; wall time: training time, across resumes.")
     doc.table(SUMMARY_HEADER, [_summary_row(e) for e in entries])
     doc.heading("Groups")
-    doc.paragraph("Runs that share env, env arguments, algorithm and its config and the training settings apart from "
+    doc.paragraph("Runs that share env, env arguments, algorithm and its config, threshold and the training settings apart from "
                   f"{', '.join(NOT_THE_EXPERIMENT)} form a group; a group's curves are the mean over its runs with a min-max band. "
                   "'differs in' names the settings in which a group differs from the other groups of its env.")
     doc.table(["group", "env", "runs", "seeds", "solved", "held-out (mean of the runs)", "generations (median)",

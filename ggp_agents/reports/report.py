@@ -387,7 +387,8 @@ def write_report(
                                  "(nodes and genes that cannot reach an output are not counted)."))
     champion = run.champion
     if champion is None:
-        sections.append(_Section("Champion", None, "The run has not finished: there is no champion.json yet."))
+        why = "The run has not finished: there is no champion.json yet." if run.summary is None else "The run wrote no champion.json."
+        sections.append(_Section("Champion", None, why))
     else:
         graph = network_graph(champion)
         neat = champion.data.get("algorithm") == "neat"

@@ -7,6 +7,8 @@ import json
 import os
 import re
 import shutil
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -301,3 +303,22 @@ def test_ggp_train_without_out_says_where_the_run_goes(tmp_path, monkeypatch, ca
     made = list((tmp_path / "runs").iterdir())
     assert len(made) == 1 and (made[0] / "config.json").is_file()
     assert first == f"run directory: {Path('runs') / made[0].name} (--out DIR chooses another)"
+
+
+# ------------------------------------------------------------------------------ benchmarks
+def test_xor_benchmark_out_writes_run_directories_that_ggp_runs_and_ggp_report_read(tmp_path, capsys):
+    root = Path(__file__).resolve().parents[2]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")])}
+    cmd = [sys.executable, str(root / "benchmarks" / "xor.py"), "--runs", "2", "--algorithms", "neat", "cne", "--criterion", "solved",
+           "--max-generations", "40", "--out", str(tmp_path / "xor")]
+    subprocess.run(cmd, check=True, env=env, capture_output=True, text=True, timeout=300)
+    listed = list_runs(tmp_path / "xor")
+    assert sorted(f.path.name for f in listed) == [f"xor-{a}-solved-seed{s}" for a in ("cne", "neat") for s in (0, 1)]
+    for f in listed:
+        run = load_run(f.path)
+        assert f.env_id == "XOR" and f.status == "finished" and f.generations == len(run.log) == run.log[-1]["generation"]
+        assert f.evaluations == run.log[-1]["evaluations"] == len(run.log) * run.config["algorithm_config"]["pop_size"]
+        assert f.best == max(r["best"] for r in run.log)
+    assert main(["report", str(tmp_path / "xor" / "xor-*"), "--out", str(tmp_path / "report")]) == 0
+    groups = {r["group"]: r for r in _table((tmp_path / "report" / "report.md").read_text(encoding="utf-8"), "Groups")}
+    assert groups["NEAT"]["runs"] == groups["CNE"]["runs"] == "2"
