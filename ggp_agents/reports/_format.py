@@ -1,4 +1,5 @@
-"""What the reports share: numbers and durations for people, matplotlib figures saved atomically, CSS.
+"""What the reports share: numbers and durations for people, matplotlib figures saved atomically, CSS,
+a document written as markdown and HTML at once.
 
 Used by :mod:`~ggp_agents.reports.report` (one run) and :mod:`~ggp_agents.reports.compare`
 (several runs); matplotlib is imported only when a figure is made.
@@ -6,6 +7,7 @@ Used by :mod:`~ggp_agents.reports.report` (one run) and :mod:`~ggp_agents.report
 
 from __future__ import annotations
 
+import html
 import math
 import os
 from pathlib import Path
@@ -84,3 +86,42 @@ td:first-child { font-weight: 600; white-space: nowrap; }
 img { max-width: 100%; height: auto; display: block; margin: 0.5rem 0 1.5rem; }
 footer { color: #777; font-size: 0.85rem; margin-top: 2rem; }
 """
+
+
+class Document:
+    """The same report as markdown and as HTML, block by block; images are links relative to the report."""
+
+    def __init__(self, title: str):
+        self.title = title
+        self.md = [f"# {title}", ""]
+        self.html = [f"<h1>{html.escape(title)}</h1>"]
+
+    def heading(self, text: str, level: int = 2) -> None:
+        self.md += ["#" * level + " " + text, ""]
+        self.html.append(f"<h{level}>{html.escape(text)}</h{level}>")
+
+    def paragraph(self, text: str) -> None:
+        self.md += [text, ""]
+        self.html.append(f"<p>{html.escape(text)}</p>")
+
+    def table(self, header: list[str], rows: list[list]) -> None:
+        self.md += ["| " + " | ".join(md_cell(h) for h in header) + " |", "|" + "---|" * len(header)]
+        self.md += ["| " + " | ".join(md_cell(c) for c in row) + " |" for row in rows] + [""]
+        cells = "".join(f"<th>{html.escape(h)}</th>" for h in header)
+        body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in rows)
+        self.html.append(f"<table><thead><tr>{cells}</tr></thead><tbody>{body}</tbody></table>")
+
+    def image(self, link: str, alt: str) -> None:
+        self.md += [f"![{alt}]({link})", ""]
+        self.html.append(f'<img src="{html.escape(link)}" alt="{html.escape(alt)}">')
+
+    def markdown(self) -> str:
+        return "\n".join(self.md).rstrip() + "\n"
+
+    def page(self, version: str) -> str:
+        css = CSS + "th { text-align: left; border-bottom: 2px solid #999; padding: 0.3rem 0.8rem; }\n"
+        head = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
+                '<meta name="viewport" content="width=device-width, initial-scale=1">',
+                f"<title>{html.escape(self.title)}</title>", f"<style>{css}</style>", "</head>", "<body>"]
+        foot = [f"<footer>Written by ggp {html.escape(version)} (ggp report).</footer>", "</body>", "</html>"]
+        return "\n".join(head + self.html + foot) + "\n"

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import glob
-import html
 import json
 import os
 import re
@@ -36,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from ggp_agents.config import atomic_write_text
-from ggp_agents.reports._format import CSS, column, duration, figure, generation_axis, integer_axis, md_cell, number, save_figure
+from ggp_agents.reports._format import Document, column, duration, figure, generation_axis, integer_axis, number, save_figure
 from ggp_agents.reports.listing import RunFacts, run_facts
 from ggp_agents.reports.report import Run, heldout, load_run, write_report
 
@@ -263,45 +262,6 @@ def _plot_heldout(entries: list[Entry], groups: list[Group], path: Path) -> Path
 
 
 # ------------------------------------------------------------------------------ documents
-class _Document:
-    """The same report as markdown and as HTML, block by block; images are links relative to the report."""
-
-    def __init__(self, title: str):
-        self.title = title
-        self.md = [f"# {title}", ""]
-        self.html = [f"<h1>{html.escape(title)}</h1>"]
-
-    def heading(self, text: str, level: int = 2) -> None:
-        self.md += ["#" * level + " " + text, ""]
-        self.html.append(f"<h{level}>{html.escape(text)}</h{level}>")
-
-    def paragraph(self, text: str) -> None:
-        self.md += [text, ""]
-        self.html.append(f"<p>{html.escape(text)}</p>")
-
-    def table(self, header: list[str], rows: list[list]) -> None:
-        self.md += ["| " + " | ".join(md_cell(h) for h in header) + " |", "|" + "---|" * len(header)]
-        self.md += ["| " + " | ".join(md_cell(c) for c in row) + " |" for row in rows] + [""]
-        cells = "".join(f"<th>{html.escape(h)}</th>" for h in header)
-        body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in rows)
-        self.html.append(f"<table><thead><tr>{cells}</tr></thead><tbody>{body}</tbody></table>")
-
-    def image(self, link: str, alt: str) -> None:
-        self.md += [f"![{alt}]({link})", ""]
-        self.html.append(f'<img src="{html.escape(link)}" alt="{html.escape(alt)}">')
-
-    def markdown(self) -> str:
-        return "\n".join(self.md).rstrip() + "\n"
-
-    def page(self, version: str) -> str:
-        css = CSS + "th { text-align: left; border-bottom: 2px solid #999; padding: 0.3rem 0.8rem; }\n"
-        head = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
-                '<meta name="viewport" content="width=device-width, initial-scale=1">',
-                f"<title>{html.escape(self.title)}</title>", f"<style>{css}</style>", "</head>", "<body>"]
-        foot = [f"<footer>Written by ggp {html.escape(version)} (ggp report).</footer>", "</body>", "</html>"]
-        return "\n".join(head + self.html + foot) + "\n"
-
-
 def _heldout_cell(f: RunFacts) -> str:
     if f.heldout_mean is None:
         return "not measured" if f.status == "finished" else "n/a (not finished)"
@@ -341,7 +301,7 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", text).strip("-") or "env"
 
 
-def _env_section(doc: _Document, env_id: str, groups: list[Group], files: Path, base: Path) -> None:
+def _env_section(doc: Document, env_id: str, groups: list[Group], files: Path, base: Path) -> None:
     entries = [e for g in groups for e in g.entries]
     slug = _slug(env_id)
 
@@ -437,7 +397,7 @@ def write_comparison(run_dirs: list[str | os.PathLike], out: str | os.PathLike |
     groups = group_runs(entries)
     envs = list(dict.fromkeys(g.env_id for g in groups))
 
-    doc = _Document(f"Comparison of {len(entries)} runs: {', '.join(envs)}")
+    doc = Document(f"Comparison of {len(entries)} runs: {', '.join(envs)}")
     if len(envs) > 1:
         doc.paragraph(f"These runs train {len(envs)} different envs ({', '.join(envs)}): fitness scales differ, so each env "
                       "has its own section below; only the tables at the top hold every run.")
