@@ -42,7 +42,8 @@ class Canvas:
 
     - :attr:`surface`: the pygame ``Surface`` (24-bit, bytes in R, G, B order), made on first use.
     - :meth:`text`: a string in pygame's bundled font (rendered strings are cached).
-    - :meth:`cached`: a picture made once (a background, sprites) and kept until :meth:`close`.
+    - :meth:`cached`: a picture made once (a background, sprites) and kept until :meth:`close`
+      (or :meth:`forget`).
     - :meth:`frame`: the surface as an ``(height, width, 3)`` uint8 array (one copy of the pixels).
     - :meth:`show`: the surface in a window titled ``caption``, at most ``fps`` frames per second
       (the window and its clock are made on the first call; :attr:`window` is None until then).
@@ -94,6 +95,10 @@ class Canvas:
         if picture is None:
             picture = self._pictures[key] = make()
         return picture
+
+    def forget(self, key: str) -> None:
+        """Drop the picture stored under ``key`` (if any): the next :meth:`cached` makes it again."""
+        self._pictures.pop(key, None)
 
     def frame(self) -> np.ndarray:
         """The surface as an ``(height, width, 3)`` uint8 array (a copy)."""

@@ -14,13 +14,14 @@ Units are pixels and seconds, with y pointing down (screen coordinates); a tile 
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 from gymnasium import spaces
 
 from .._base import GameEnv
 from ..canvas import load_pygame
-from .level import LEVELS, ROWS, TILE, Level, load_level
+from .level import ROWS, TILE, Level, resolve_level
 from .physics import (
     DT,
     JUMP_SPEED,
@@ -155,10 +156,30 @@ class PlatformerEnv(GameEnv):
 
     ## Arguments
 
-    - ``level`` (int, default 1): which level, one of 1 (gentle), 2 (wider pits, stepping stones,
-      more enemies) or 3 (running jumps, spikes, crowds); anything else is a ValueError.
+    - ``level`` (default 1): which level: one of the shipped levels 1 (gentle), 2 (wider pits,
+      stepping stones, more enemies) or 3 (running jumps, spikes, crowds); the path of a level
+      file (str or path-like; a relative path is read from the working directory when the env
+      is made); a level text (a str with at least one newline); or a
+      :class:`~ggp_envs.platformer.level.Level`. Anything else, a missing file or a bad level
+      text is a ValueError naming the line (and file) at fault. The training files
+      (``config.json``, ``champion.json``) store the argument as given: a number or a path as
+      it is, a text as a string. A ``Level`` is not JSON: to train on one, pass
+      ``level=lv.to_text()``.
     - ``render_mode``: ``None``, ``"human"`` or ``"rgb_array"`` (320x240 frames, a camera
       following the player, HUD with coins, time and level).
+
+    ## Levels
+
+    A level is a text file: header lines, then the map. ``@time <steps>`` (required) is the
+    level's time limit in env steps, ``@name <text>`` (optional) its name; ``;`` starts a
+    comment line; blank lines are skipped. The map is exactly 15 rows of equal width, 20 to
+    4096 columns, one character per 16-pixel tile, row 0 at the top: ``.`` empty, ``X``
+    ground, ``B`` brick, ``H`` hard block, ``P`` pipe (all four solid), ``?`` question block
+    (solid; bumped from below it gives one coin), ``o`` coin, ``^`` spikes (deadly in the lower
+    half of the cell), ``e`` a walking enemy standing in the cell, ``S`` the player's start
+    (exactly one) and ``F`` the flag (exactly one, right of ``S``; reaching its column wins).
+    Left and right of the map are walls, above it is sky, below it a pit.
+    :mod:`ggp_envs.platformer.generator` makes levels; ``ggp/PlatformerGen-v0`` plays them.
 
     ## State
 
@@ -191,21 +212,24 @@ class PlatformerEnv(GameEnv):
     observation_names = _OBS_NAMES
     action_names = ("idle", "right", "right_jump", "right_run", "right_run_jump", "jump", "left")
 
-    def __init__(self, level: int = 1, render_mode: str | None = None):
+    def __init__(self, level: int | str | os.PathLike | Level = 1, render_mode: str | None = None):
         super().__init__(render_mode)
-        if isinstance(level, bool) or not isinstance(level, (int, np.integer)) or int(level) not in LEVELS:
-            raise ValueError(f"invalid level={level!r}: expected one of {', '.join(map(str, LEVELS))}")
-        self.level_number = int(level)
-        self.level: Level = load_level(self.level_number)
         self.action_space = spaces.Discrete(len(ACTIONS))
         low = np.array([-1, -1, 0, 0, 0] + [-1] * N_TILES + [-1, -1, 0] * 2, dtype=np.float32)
         high = np.ones(len(_OBS_NAMES), dtype=np.float32)
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
-        self._build_codes()
-        self._build_space()
+        self.set_level(resolve_level(level))
         self._reset_state()
 
     # -------------------------------------------------------------------------------- building
+    def set_level(self, level: Level) -> None:
+        """Play ``level`` from the next :meth:`reset` on (its codes, its pymunk space, its picture)."""
+        self.level: Level = level
+        self.level_number = level.number
+        self._build_codes()
+        self._build_space()
+        self.canvas.forget("level")
+
     def _build_codes(self) -> None:
         """The padded grid of observation codes (one flat list) for the level as it starts."""
         lv = self.level
