@@ -21,7 +21,7 @@ from gymnasium import spaces
 
 from .._base import GameEnv
 from ..canvas import load_pygame
-from .level import ROWS, TILE, Level, resolve_level
+from .level import ROWS, SOLID, TILE, Level, resolve_level
 from .physics import (
     DT,
     JUMP_SPEED,
@@ -237,6 +237,7 @@ class PlatformerEnv(GameEnv):
         self._pw = pw = cols + PAD_LEFT + PAD_RIGHT
         rows = ROWS + PAD_TOP + PAD_BOTTOM
         codes = [SOLID_CODE] * (pw * rows)
+        grid = lv.grid
         for c in range(cols):
             floor_below = False  # a solid tile at this row or below in this column
             for r in range(ROWS + PAD_BOTTOM - 1, -PAD_TOP - 1, -1):
@@ -244,10 +245,10 @@ class PlatformerEnv(GameEnv):
                     code = DEADLY
                 elif r < 0:
                     code = EMPTY if floor_below else DEADLY
-                elif lv.solid(r, c):
+                elif grid[r][c] in SOLID:
                     floor_below = True
                     code = SOLID_CODE
-                elif lv.grid[r][c] == "^":
+                elif grid[r][c] == "^":
                     code = DEADLY
                 else:
                     code = EMPTY if floor_below else DEADLY
