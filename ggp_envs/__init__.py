@@ -34,6 +34,9 @@ ENVS = {
     "ggp/Platformer-v0": dict(
         entry_point="ggp_envs.platformer.env:PlatformerEnv", max_episode_steps=10_000, reward_threshold=130.0
     ),
+    "ggp/PlatformerGen-v0": dict(
+        entry_point="ggp_envs.platformer.generated:PlatformerGenEnv", max_episode_steps=10_000, reward_threshold=130.0
+    ),
     "ggp/DoublePole-v0": dict(
         entry_point="ggp_envs.double_pole:DoublePoleEnv", max_episode_steps=100_000, reward_threshold=100_000.0
     ),

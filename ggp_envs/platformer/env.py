@@ -224,11 +224,12 @@ class PlatformerEnv(GameEnv):
     # -------------------------------------------------------------------------------- building
     def set_level(self, level: Level) -> None:
         """Play ``level`` from the next :meth:`reset` on (its codes, its pymunk space, its picture)."""
+        if getattr(self, "level", None) is not level:
+            self.canvas.forget("level")
         self.level: Level = level
         self.level_number = level.number
         self._build_codes()
         self._build_space()
-        self.canvas.forget("level")
 
     def _build_codes(self) -> None:
         """The padded grid of observation codes (one flat list) for the level as it starts."""

@@ -227,7 +227,7 @@ def test_make_by_module_prefix_without_prior_import():
     code = (
         "import gymnasium as gym, sys\n"
         "assert 'ggp_envs' not in sys.modules\n"
-        "for name in ['FlappyBird', 'Pong', 'Snake', 'Platformer', 'DoublePole', 'DoublePoleNoVel']:\n"
+        "for name in ['FlappyBird', 'Pong', 'Snake', 'Platformer', 'PlatformerGen', 'DoublePole', 'DoublePoleNoVel']:\n"
         "    env = gym.make(f'ggp_envs:ggp/{name}-v0'); env.reset(seed=0); env.step(0)\n"
         "print('ok')\n"
     )

@@ -1,0 +1,132 @@
+"""``ggp/PlatformerGen-v0``: the platformer on generated levels, a new one (or one of a fixed set) per episode.
+
+The game is :class:`~ggp_envs.platformer.env.PlatformerEnv`'s, unchanged; this shell only picks
+each episode's level (Procgen's ``num_levels`` / ``start_level``) and asks
+:mod:`ggp_envs.platformer.generator` for it.
+"""
+
+from __future__ import annotations
+
+import inspect
+
+from .._base import GameEnv, check_range
+from .env import PlatformerEnv
+from .generator import Difficulty, generate, resolve_difficulty
+
+__all__ = ["MAX_LEVEL_INDEX", "PlatformerGenEnv"]
+
+MAX_LEVEL_INDEX = 2**31 - 1  # level indices are 0 .. this
+
+
+def _shared(name: str) -> str:
+    """Section ``name`` of PlatformerEnv's spec sheet, heading included, as indented docstring text."""
+    doc = inspect.cleandoc(PlatformerEnv.__doc__)
+    start = doc.index(f"## {name}\n")
+    end = doc.find("\n## ", start + 1)
+    return "\n    ".join(doc[start : end if end >= 0 else None].splitlines())
+
+
+class PlatformerGenEnv(PlatformerEnv):
+    __doc__ = f"""Run right through a generated level to the flag: a new level each episode, or one of a fixed set.
+
+    ## Description
+
+    The platformer of ``ggp/Platformer-v0`` (the same physics, rules, actions, observation and
+    rewards) on levels made by :func:`ggp_envs.platformer.generator.generate`: a run of flat
+    ground with pits, pipes, stairs, stepping stones and spikes between its stretches, and
+    walking enemies, brick platforms, ``?`` blocks and coins on them. Every level is proven
+    completable before it is played: actions that take the player from the start to the flag
+    within the time limit (enemies aside: they can be stomped, jumped or waited out) were found
+    in the env's own physics and replayed (:mod:`ggp_envs.platformer.reachability`).
+
+    Each reset draws the episode's level index from the episode's seed, as Procgen does: with
+    ``num_levels=N`` the index is ``start_level + k`` for ``k`` drawn uniformly from 0..N-1, so
+    training sees a fixed set of N levels and indices from ``start_level + N`` on are unseen
+    ones; with ``num_levels=0`` it is drawn from all of 0..2**31-2 (plus ``start_level``). The
+    level of an index is the same on every machine; the last 512 are kept in memory, since
+    generating one takes 20 to 100 ms.
+
+    {_shared("Action Space")}
+
+    {_shared("Observation Space")}
+
+    ## Rewards
+
+    - Progress: ``+100 * (new best x - old best x) / (flag x - start x)`` for reaching a new
+      best x position, so a run from the start to the flag earns 100 and walking back and
+      forth earns nothing.
+    - Time: ``-0.01`` every step.
+    - Coin: ``+1`` per coin (touched or bumped out of a ``?`` block).
+    - Stomp: ``+1`` per enemy stomped.
+    - Death: ``-25`` for falling into a pit, touching spikes or touching an enemy from the side.
+    - Flag: ``+50`` for reaching the flag pole.
+
+    As on ``ggp/Platformer-v0``, an episode that reaches the flag returns about 150 (less the
+    time, plus coins and stomps), one that does not less than 100 plus its coins and stomps,
+    hence the registered ``reward_threshold`` of 130.
+
+    ## Info
+
+    As ``ggp/Platformer-v0``'s, with ``level`` the level index played this episode.
+
+    ## Starting State
+
+    The episode's level (above); then as ``ggp/Platformer-v0``: the player on ``S`` shifted by
+    -2..+2 px, enemies asleep with random directions and speeds, all from ``self.np_random``.
+
+    ## Episode End
+
+    - Termination: the player dies (falls below the map, touches spikes or an enemy's side)
+      or reaches the flag (``info["flag"]`` is True).
+    - Truncation: the level's time limit runs out: ``steps_per_tile`` (10) env steps per tile of
+      the level's width, rounded up to 100 (1,300 to 2,000 steps); a time-out is not a death and
+      costs no penalty. The registered ``max_episode_steps`` is longer than every such limit.
+
+    ## Arguments
+
+    - ``num_levels`` (int, default 0): how many levels the episodes draw from; 0 is unlimited.
+    - ``start_level`` (int, default 0): the first level index of the set.
+    - ``difficulty`` (default ``"easy"``): ``"easy"``, ``"medium"`` or ``"hard"`` (the presets of
+      :data:`ggp_envs.platformer.generator.DIFFICULTIES`), a
+      :class:`~ggp_envs.platformer.generator.Difficulty`, or a dict of its fields (JSON data, so
+      a champion file can record it), e.g. ``{{"pit_width": [2, 4]}}``.
+    - ``render_mode``: ``None``, ``"human"`` or ``"rgb_array"``, as ``ggp/Platformer-v0``.
+
+    Out-of-range values are a ValueError naming the valid range.
+
+    ## State
+
+    As ``ggp/Platformer-v0``'s; ``level`` is the episode's
+    :class:`~ggp_envs.platformer.level.Level` and ``level_index`` its index.
+
+    ## Version History
+
+    - v0: first version.
+
+    ## Example
+
+    >>> import gymnasium as gym
+    >>> import ggp_envs
+    >>> env = gym.make("ggp/PlatformerGen-v0", num_levels=10, difficulty="easy")
+    >>> obs, info = env.reset(seed=0)
+    >>> obs.shape, 0 <= info["level"] < 10
+    ((46,), True)
+    """
+
+    def __init__(self, num_levels: int = 0, start_level: int = 0, difficulty: str | dict | Difficulty = "easy",
+                 render_mode: str | None = None):
+        self.num_levels = check_range("num_levels", num_levels, 0, MAX_LEVEL_INDEX, integer=True)
+        self.start_level = check_range("start_level", start_level, 0, MAX_LEVEL_INDEX, integer=True)
+        self.difficulty = resolve_difficulty(difficulty)
+        self.level_index = self.start_level
+        super().__init__(level=generate(self.level_index, self.difficulty), render_mode=render_mode)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        GameEnv.reset(self, seed=seed, options=options)
+        k = int(self.np_random.integers(self.num_levels or MAX_LEVEL_INDEX))
+        self.level_index = self.start_level + k
+        self.set_level(generate(self.level_index, self.difficulty))  # a new pymunk space, every episode
+        self._reset_state(self.np_random)
+        if self.render_mode == "human":
+            self.render()
+        return self._obs.copy(), self.current_info()
