@@ -136,7 +136,8 @@ class PlatformerEnv(GameEnv):
     ## Info
 
     ``info`` holds ``x`` (player x in tiles), ``coins``, ``stomps``, ``flag`` (bool),
-    ``level``, ``time_left`` (steps), ``death`` (``""``, ``"pit"``, ``"spikes"`` or
+    ``level`` (the level's number: 1 to 3 for a shipped level, 0 for a file or a text),
+    ``time_left`` (steps), ``death`` (``""``, ``"pit"``, ``"spikes"`` or
     ``"enemy"``) and ``score`` = whole tiles of best progress + 10 per coin + 10 per stomp
     + 100 for the flag.
 

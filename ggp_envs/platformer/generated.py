@@ -62,8 +62,9 @@ class PlatformerGenEnv(PlatformerEnv):
     - Flag: ``+50`` for reaching the flag pole.
 
     As on ``ggp/Platformer-v0``, an episode that reaches the flag returns about 150 (less the
-    time, plus coins and stomps), one that does not less than 100 plus its coins and stomps,
-    hence the registered ``reward_threshold`` of 130.
+    time, plus coins and stomps); one that does not returns less than 125, since a generated
+    level holds at most 25 coins, ``?`` blocks and enemies together; hence the registered
+    ``reward_threshold`` of 130.
 
     ## Info
 

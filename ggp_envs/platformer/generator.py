@@ -32,9 +32,12 @@ import numpy as np
 from .level import MAX_COLS, ROWS, Level, parse_level
 from .reachability import Witness, completion
 
-__all__ = ["DIFFICULTIES", "MAX_ATTEMPTS", "Difficulty", "Generated", "draw_level", "generate", "generate_checked", "resolve_difficulty"]
+__all__ = ["DIFFICULTIES", "MAX_ATTEMPTS", "MAX_ITEMS", "Difficulty", "Generated", "draw_level", "generate", "generate_checked", "resolve_difficulty"]
 
 MAX_ATTEMPTS = 50
+#: At most this many coins, ``?`` blocks and enemies in a level, so that an episode that misses
+#: the flag returns less than 100 + 25 (the registered threshold of PlatformerGen-v0 is 130).
+MAX_ITEMS = 25
 GROUND = ROWS - 2  # the top ground row; ground is two rows thick
 FEATURES = ("pit", "pipe", "stairs", "stones", "spikes")
 
@@ -199,6 +202,17 @@ def _obstacle(m: _Map, rng: np.random.Generator, d: Difficulty, kind: str) -> No
         raise AssertionError(kind)
 
 
+def _cap_items(m: _Map) -> None:
+    """Coins beyond :data:`MAX_ITEMS` coins, ``?`` blocks and enemies, from the right, become sky."""
+    cells = [ch for col in m.cols for ch in col]
+    extra = sum(ch in "o?e" for ch in cells) - MAX_ITEMS
+    for col in reversed(m.cols):
+        for r in range(ROWS):
+            if extra > 0 and col[r] == "o":
+                col[r] = "."
+                extra -= 1
+
+
 def draw_level(rng: np.random.Generator, difficulty: Difficulty, number: int = 0) -> Level:
     """One level drawn from ``rng`` (not checked: :func:`generate` checks it)."""
     d = difficulty
@@ -214,6 +228,7 @@ def draw_level(rng: np.random.Generator, difficulty: Difficulty, number: int = 0
     flag = len(m)
     _flat(m, rng, d, 12, enemies=False)  # the flag, then ground past the camera's last stop
     m.cols[flag][GROUND - 9] = "F"
+    _cap_items(m)
     time_limit = 100 * math.ceil(len(m) * d.steps_per_tile / 100)
     grid = ["".join(col[r] for col in m.cols) for r in range(ROWS)]
     text = "\n".join([f"@name generated {number}", f"@time {time_limit}", *grid])

@@ -23,6 +23,13 @@ are merged on a grid (4 px in x, 4 px in y, 25 px/s in vx). States more than
 :data:`BACK_WINDOW` tiles behind the furthest one reached are not expanded, and the search
 gives up after ``budget`` env steps: both can only turn a completable level down (the generator
 then draws again), never pass a level that is not.
+
+A state is restored by placing the player (fast), which is not quite exact: Chipmunk's cached
+contact impulses (pressed against a wall, just landed) are state too, and a difference of a few
+ulps can grow into another outcome. So a witness that went through a restore is replayed from
+the start, and :func:`is_completable` falls back to the exact search (every state restored by
+replaying from the start: 5 to 20 times slower) when the fast one's witness fails its replay.
+The shipped levels 1 and 3 pass the fast way, level 2 needs the exact one.
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ import pytest
 
 import ggp_envs  # noqa: F401  (registers the ids)
 from ggp_envs.platformer import PlatformerEnv, heuristic
-from ggp_envs.platformer.generator import DIFFICULTIES, Difficulty, draw_level, generate, generate_checked
+from ggp_envs.platformer.generator import DIFFICULTIES, MAX_ITEMS, Difficulty, draw_level, generate, generate_checked
 from ggp_envs.platformer.level import ROWS, load_level, parse_level, resolve_level
 from ggp_envs.platformer.reachability import find_witness, is_completable, replay
 
@@ -181,6 +181,7 @@ def test_every_generated_level_is_proven_completable(name, seeds):
         g = generate_checked(seed, name)
         attempts.append(g.attempts)
         assert g.level.cols >= 20 and g.level.flag[1] > g.level.start[1]
+        assert len(g.level.coins) + len(g.level.blocks) + len(g.level.enemies) <= MAX_ITEMS
         assert replay(g.level, g.witness.actions), (name, seed)  # the proof, played again in a fresh env
     assert np.mean(attempts) < 1.5, attempts
 
