@@ -48,106 +48,122 @@ class UniformStreams:
     """Each sub-env's generator, with the doubles it will return from ``random()`` drawn ahead.
 
     ``gen.random(k)`` returns the same numbers as ``k`` calls of ``gen.random()``, so a game whose
-    every draw is ``np_random.random()`` (Flappy Bird, Snake) can read its draws from row ``i`` of
-    ``buf`` at column ``cur[i]`` and advance ``cur[i]``, for many sub-envs in one numpy operation.
-    ``keep`` past values stay readable before ``cur`` after a refill (Flappy Bird's pipe queue is
-    the last values drawn). :meth:`ensure` tops rows up before a step could run out;
-    ``on_refill(i)`` is called whenever row ``i`` changed (to update tables derived from it).
-    :meth:`generator_at` gives a generator at row ``i``'s next draw (to hand a sub-env to a single env).
+    every draw is ``np_random.random()`` (Flappy Bird, Snake) can read its draws from buffer row
+    ``row[i]`` of ``buf`` at column ``cur[i]`` and advance ``cur[i]``, for many sub-envs in one
+    numpy operation. ``keep`` past values stay readable before ``cur`` after a refill (Flappy
+    Bird's pipe queue is the last values drawn). :meth:`ensure` tops rows up before a step could
+    run out; ``on_refill(b)`` is called whenever buffer row ``b`` changed (to update tables
+    derived from it, which have one row per buffer row). :meth:`generator_at` gives a generator
+    at sub-env ``i``'s next draw (to hand a sub-env to a single env).
+
+    **The seed bank.** A generation's sub-envs are seeded with a few seeds many times over (its
+    candidates share K seeds, and a full-occupancy evaluator starts every episode with one), so
+    the first ``size`` draws of a seed are drawn once into a row of the bank (the ``bank`` rows
+    after the ``num_envs`` own rows) and every sub-env seeded with it reads that row
+    (``row[i]`` is the bank row) until its first refill, which copies what it still needs into
+    its own row ``i``. Seeding a sub-env from a seed in the bank costs a few array writes.
     """
 
-    def __init__(self, num_envs: int, size: int, keep: int = 0, on_refill=None, on_copy=None):
-        self.size = size
-        self.keep = keep
-        self.on_refill = on_refill
-        self.on_copy = on_copy  # on_copy(src, dst): rows dst (an index or index array) now equal row src
-        # a Generator, or the state of one not made yet (a row copied from a like-seeded row)
+    #: rows of the seed bank: more seeds than this in use at once are each drawn into their sub-envs' own rows
+    bank_rows = 32
+
+    def __init__(self, num_envs: int, size: int, keep: int = 0, on_refill=None):
+        self.num_envs, self.size, self.keep, self.on_refill = num_envs, size, keep, on_refill
+        # a Generator, or the state of one not made yet (a sub-env reading a bank row)
         self.gens: list[np.random.Generator | dict | None] = [None] * num_envs
-        self.buf = np.zeros((num_envs, size))
+        self.buf = np.zeros((num_envs + self.bank_rows, size))  # own rows, then the bank's
+        self.row = np.arange(num_envs)  # the buffer row each sub-env reads
         self.cur = np.full(num_envs, size, dtype=np.int64)
-        # Where each row's generator started (its state before the first draw) and the number
-        # of that first draw in column 0 of the row (negative while the `keep` history is filler).
+        # Where each sub-env's generator started (its state before the first draw) and the number
+        # of that first draw in column 0 of its row (negative while the `keep` history is filler).
         self.start_states: list[dict | None] = [None] * num_envs
         self.origin = np.zeros(num_envs, dtype=np.int64)
         self.refills = 0  # rows topped up so far (for tests and tuning)
-        # Many sub-envs are often seeded alike (a generation's candidates share K seeds): a seed's
-        # freshly drawn row is reused while its source row is unchanged (same version).
-        self._version = np.zeros(num_envs, dtype=np.int64)
-        self._seeded: dict[int, tuple[int, int, dict]] = {}  # seed -> (row, its version, generator state)
+        self._bank: dict[int, tuple[int, dict, dict]] = {}  # seed -> (buffer row, state after its draws, start state), oldest first
 
     def seed(self, i: int, seed: int | None) -> None:
         """Give sub-env ``i`` the generator ``seeding.np_random(seed)``, as ``Env.reset(seed=seed)`` does."""
-        self._version[i] += 1
-        known = self._seeded.get(seed) if seed is not None else None
-        if known is not None and self._version[known[0]] == known[1] and known[0] != i:
-            self._copy_rows(known[0], [i], known[2])
-            return
-        gen = self.gens[i] = seeding.np_random(seed)[0]
-        self.start_states[i] = gen.bit_generator.state
-        self.origin[i] = -self.keep
-        self.buf[i, : self.keep] = 0.5  # no history yet: any valid draw
-        self.buf[i, self.keep :] = gen.random(self.size - self.keep)
-        self.cur[i] = self.keep
-        if seed is not None:
-            if len(self._seeded) > 4 * len(self.gens):
-                self._seeded.clear()
-            self._seeded[seed] = (i, int(self._version[i]), gen.bit_generator.state)
-        if self.on_refill is not None:
-            self.on_refill(i)
+        self.seed_many([i], [seed])
 
     def seed_many(self, idx: list[int], seeds: list[int | None]) -> None:
-        """:meth:`seed` for each pair, with the rows seeded alike copied together in one operation."""
+        """:meth:`seed` for each pair, the sub-envs seeded alike pointed at their seed's bank row together."""
         groups: dict[int, list[int]] = {}
         for i, seed in zip(idx, seeds):
             if seed is None:
-                self.seed(i, None)
+                self._seed_own(i, None)
             else:
-                groups.setdefault(seed, []).append(i)
+                groups.setdefault(int(seed), []).append(i)
         for seed, rows in groups.items():
-            src = rows[0]
-            self.seed(src, seed)
-            if len(rows) == 1:
+            entry = self._banked(seed)
+            if entry is None:  # every bank row is in use by other seeds: each its own row
+                for i in rows:
+                    self._seed_own(i, seed)
                 continue
-            self._version[rows[1:]] += 1
-            self._copy_rows(src, rows[1:], self._seeded[seed][2])  # the generator after row src's draws
-
-    def _copy_rows(self, src: int, rows: list[int], state: dict) -> None:
-        """Rows ``rows`` start as row ``src`` did when freshly seeded; ``state``: its generator after those draws."""
-        for i in rows:
-            self.gens[i] = state  # made into a Generator only if the row is ever refilled
-            self.start_states[i] = self.start_states[src]
-        dst = rows[0] if len(rows) == 1 else np.asarray(rows)
-        self.buf[dst] = self.buf[src]
-        self.cur[dst] = self.keep
-        self.origin[dst] = -self.keep
-        if self.on_copy is not None:
-            self.on_copy(src, dst)
-        elif self.on_refill is not None:
+            b, state, start = entry
             for i in rows:
-                self.on_refill(i)
+                self.gens[i] = state  # made into a Generator only if the sub-env is ever refilled
+                self.start_states[i] = start
+            at = rows[0] if len(rows) == 1 else np.asarray(rows)
+            self.row[at] = b
+            self.cur[at] = self.keep
+            self.origin[at] = -self.keep
+
+    def _fill(self, b: int, gen: np.random.Generator) -> None:
+        """Buffer row ``b`` from a freshly seeded ``gen``: filler history, then its first draws."""
+        self.buf[b, : self.keep] = 0.5  # no history yet: any valid draw
+        self.buf[b, self.keep :] = gen.random(self.size - self.keep)
+        if self.on_refill is not None:
+            self.on_refill(b)
+
+    def _seed_own(self, i: int, seed: int | None) -> None:
+        gen = self.gens[i] = seeding.np_random(seed)[0]
+        self.start_states[i] = gen.bit_generator.state
+        self.row[i] = i
+        self.origin[i] = -self.keep
+        self.cur[i] = self.keep
+        self._fill(i, gen)
+
+    def _banked(self, seed: int) -> tuple[int, dict, dict] | None:
+        """The bank entry of ``seed``, drawn into a free bank row if it is not there; None if none is free."""
+        entry = self._bank.pop(seed, None)
+        if entry is None:
+            if len(self._bank) < self.bank_rows:
+                b = self.num_envs + len(self._bank)
+            else:  # the oldest seed whose row no sub-env reads gives its row up
+                in_use = set(np.unique(self.row[self.row >= self.num_envs]).tolist())
+                old = next((s for s, e in self._bank.items() if e[0] not in in_use), None)
+                if old is None:
+                    return None
+                b = self._bank.pop(old)[0]
+            gen = seeding.np_random(seed)[0]
+            start = gen.bit_generator.state
+            self._fill(b, gen)
+            entry = (b, gen.bit_generator.state, start)
+        self._bank[seed] = entry  # the most recently used last
+        return entry
 
     def ensure(self, idx: np.ndarray, need: int) -> None:
         """Make at least ``need`` draws readable for each sub-env in ``idx``."""
         low = idx[self.cur[idx] > self.size - need]
         for i in low.tolist():
             c = int(self.cur[i])
-            rest = self.buf[i, c - self.keep :].copy()
+            rest = self.buf[self.row[i], c - self.keep :].copy()
             self.buf[i, : rest.size] = rest
             gen = self.gens[i]
-            if isinstance(gen, dict):  # a copied seed's generator state (see seed)
+            if isinstance(gen, dict):  # a bank row's generator state (see seed_many)
                 state = gen
                 gen = self.gens[i] = np.random.Generator(np.random.PCG64())
                 gen.bit_generator.state = state
             self.buf[i, rest.size :] = gen.random(self.size - rest.size)
+            self.row[i] = i
             self.cur[i] = self.keep
             self.origin[i] += c - self.keep
             self.refills += 1
-            self._version[i] += 1
             if self.on_refill is not None:
                 self.on_refill(i)
 
     def generator_at(self, i: int) -> np.random.Generator:
-        """A new generator that returns what row ``i`` would draw next (``buf[i, cur[i]]`` first, then on)."""
+        """A new generator that returns what sub-env ``i`` would draw next (``buf[row[i], cur[i]]`` first, then on)."""
         gen = np.random.Generator(np.random.PCG64())
         gen.bit_generator.state = self.start_states[i]
         gen.bit_generator.advance(int(self.origin[i] + self.cur[i]))  # random() takes one 64-bit output
@@ -157,7 +173,7 @@ class UniformStreams:
         """The next draw of each sub-env in ``idx`` (distinct indices), advancing them."""
         c = self.cur[idx]
         self.cur[idx] = c + 1
-        return self.buf[idx, c]
+        return self.buf[self.row[idx], c]
 
 
 class GameVectorEnv(VectorEnv):
@@ -173,6 +189,9 @@ class GameVectorEnv(VectorEnv):
     - :meth:`step_unchecked` and :meth:`current_info`: ``step`` in two parts, without the
       action check and with the info only when asked for (for callers that make their own
       actions, such as ggp_agents' batched backend).
+    - :meth:`advance`, :meth:`restart` and :meth:`observation`: a step without autoreset or
+      observation, new episodes from given seeds in some sub-envs, then the observation (for a
+      caller that keeps every sub-env busy with a queue of episodes).
     - :attr:`needs_reset`: which sub-envs ended on the last step; :attr:`episode_steps`: the
       steps of each sub-env's episode so far (both read-only views).
     - :meth:`export`: hand one sub-env's episode to a single env, which goes on exactly.
@@ -307,7 +326,37 @@ class GameVectorEnv(VectorEnv):
         they are instead of resetting them, for a caller that ignores them until its next
         ``reset`` (what they return is then meaningless).
         """
-        idx = np.flatnonzero(self._needs_reset) if autoreset else _NONE
+        reward, terminated, truncated = self._step(actions, np.flatnonzero(self._needs_reset) if autoreset else _NONE)
+        return self._observe(), reward, terminated, truncated
+
+    def advance(self, actions: np.ndarray):
+        """``step_unchecked(actions, autoreset=False)`` without the observation: ``(reward, terminated, truncated)``.
+
+        For a caller that starts new episodes in some sub-envs (:meth:`restart`) before it reads
+        the observation (:meth:`observation`), so that it is made once per step.
+        """
+        return self._step(actions, _NONE)
+
+    def restart(self, idx: np.ndarray, seeds: list[int | None]) -> None:
+        """Start new episodes in the sub-envs ``idx``, sub-env ``idx[j]`` as ``reset(seed=seeds[j])`` starts it.
+
+        ``reset(seed=..., options={"reset_mask": ...})`` for those sub-envs, without making the
+        observation and info (:meth:`observation` and :meth:`current_info` give them), after the
+        first ``reset``; nothing is checked. For a caller that keeps every sub-env busy, starting
+        the next episode of a queue in a sub-env whose episode ended (ggp_agents' batched backend).
+        """
+        idx = np.asarray(idx, dtype=np.intp)
+        self._seed_envs(idx.tolist(), list(seeds))
+        self._reset_envs(idx)
+        self._elapsed[idx] = 0
+        self._needs_reset[idx] = False
+
+    def observation(self) -> np.ndarray:
+        """Every sub-env's observation now, as :meth:`step` returns it (a new array)."""
+        return self._observe()
+
+    def _step(self, actions: np.ndarray, idx: np.ndarray):
+        """One step of every sub-env, the sub-envs ``idx`` reset instead: ``(reward, terminated, truncated)``."""
         reward, terminated, truncated = self._advance(actions, idx)
         elapsed = self._elapsed
         elapsed += 1
@@ -325,7 +374,7 @@ class GameVectorEnv(VectorEnv):
         if idx.size:
             truncated[idx] = False
         self._needs_reset = terminated | truncated
-        return self._observe(), reward, terminated, truncated
+        return reward, terminated, truncated
 
     def current_info(self) -> dict:
         """Every sub-env's info now (as ``SyncVectorEnv`` batches it); the ``_key`` masks are all True, read-only."""

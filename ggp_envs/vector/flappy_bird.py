@@ -101,11 +101,12 @@ class FlappyBirdVectorEnv(GameVectorEnv):
         # the gap's limits as the death test uses them (a death needs bird top <= lo or bird
         # bottom >= hi, the neighbouring doubles of the gap's edges: the same as the single
         # env's strict tests), then the pipe entries of the observation for pipes j and j + 1.
-        self._table = np.zeros((n, size, 6))
-        self._table_flat = self._table.reshape(n * size, 6)
+        # One table row per buffer row of the streams (the sub-envs' own rows, then the seed bank's).
         # The pipe queue (next pipe first) of sub-env i is its last n_pipes draws; one more is
         # kept for the pipe just passed, which is still drawn.
-        self._streams = UniformStreams(n, size, keep=self._n_pipes + 1, on_refill=self._tabulate, on_copy=self._copy_table)
+        self._table = np.zeros((n + UniformStreams.bank_rows, size, 6))
+        self._table_flat = self._table.reshape(-1, 6)
+        self._streams = UniformStreams(n, size, keep=self._n_pipes + 1, on_refill=self._tabulate)
 
         self._state = np.empty((3, n))  # rows: bird y, bird velocity, left edge x of the next pipe
         self._state[:] = _START[:, None]
@@ -117,18 +118,15 @@ class FlappyBirdVectorEnv(GameVectorEnv):
         self._dx2_row = np.empty(n)
 
     # -------------------------------------------------------------------- rules
-    def _tabulate(self, i):
-        top = self._low + self._span * self._streams.buf[i]
+    def _tabulate(self, b):
+        top = self._low + self._span * self._streams.buf[b]
         bottom = top + self._gap
-        table = self._table[i]
+        table = self._table[b]
         table[:, 0] = np.nextafter(top, -np.inf)
         table[:, 1] = np.nextafter(bottom, np.inf)
         table[:, 2] = top / GROUND_Y
         table[:, 3] = bottom / GROUND_Y
         table[:-1, 4:] = table[1:, 2:4]
-
-    def _copy_table(self, src, dst):
-        self._table[dst] = self._table[src]
 
     @property
     def refills(self) -> int:
@@ -150,7 +148,7 @@ class FlappyBirdVectorEnv(GameVectorEnv):
     def _new_pipes(self, idx):
         """Look up the next pipes of the sub-envs ``idx`` (after a pass or a reset), then refill if due."""
         s = self._streams
-        rows = self._table_flat.take(idx * s.size + (s.cur[idx] - self._n_pipes), axis=0)
+        rows = self._table_flat.take(s.row[idx] * s.size + (s.cur[idx] - self._n_pipes), axis=0)
         self._pipes[idx] = rows[:, :2]
         self._obs[3:5, idx] = rows[:, 2:4].T
         self._obs[6:8, idx] = rows[:, 4:].T
@@ -210,15 +208,15 @@ class FlappyBirdVectorEnv(GameVectorEnv):
     # ------------------------------------------------------------------ hand-off
     def _export(self, i, env):
         s = self._streams
-        c = int(s.cur[i]) - self._n_pipes
+        c, b = int(s.cur[i]) - self._n_pipes, int(s.row[i])
         bird_y, bird_vy, pipe_x = self._state[:, i].tolist()
         score = int(self._score[i])
         env.load_state(
             bird_y=bird_y,
             bird_vy=bird_vy,
             pipe_x=pipe_x,
-            gap_tops=(self._low + self._span * s.buf[i, c : c + self._n_pipes]).tolist(),
-            passed_gap_top=float(self._low + self._span * s.buf[i, c - 1]) if score > 0 else None,
+            gap_tops=(self._low + self._span * s.buf[b, c : c + self._n_pipes]).tolist(),
+            passed_gap_top=float(self._low + self._span * s.buf[b, c - 1]) if score > 0 else None,
             score=score,
             frame=int(self._elapsed[i]),
             np_random=None if env is self.template else s.generator_at(i),  # drawing needs no generator

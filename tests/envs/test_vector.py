@@ -508,3 +508,51 @@ def test_unchecked_step_without_autoreset_leaves_ended_sub_envs_and_plays_the_ot
         if ended.all():
             break
     assert ended.all() and (b.episode_steps == t + 1).all()  # none of b's sub-envs restarted
+
+
+@pytest.mark.parametrize("bank_rows", [32, 2], ids=["banked", "bank-full"])
+@pytest.mark.parametrize("env_id", IDS)
+def test_restarted_sub_envs_play_as_single_envs_reset_with_their_seeds(env_id, bank_rows, monkeypatch):
+    # A queue of episodes in a few sub-envs (as the batched backend's full occupancy runs them):
+    # each ended sub-env restarts from the next seed of the queue; every episode must be the
+    # single env's from reset(seed=...), whichever sub-env plays it, through the seed bank (or,
+    # with more seeds in use than bank rows, each drawn into its own row) and time limits.
+    from ggp_envs.vector._base import UniformStreams
+
+    monkeypatch.setattr(UniformStreams, "bank_rows", bank_rows)
+    limit = {"ggp/FlappyBird-v0": 22, "ggp/Pong-v0": 60, "ggp/Snake-v0": 12}[env_id]  # some episodes run to it
+    queue = [3, 5, 3, 8, 5, 3, 11, 12, 3, 5] * 3
+    n = 4
+    vec = CLASSES[env_id](num_envs=n, max_episode_steps=limit, **SHORT[env_id])
+    singles = [gym.make(env_id, max_episode_steps=limit, **SHORT[env_id]) for _ in range(n)]
+    obs, _ = vec.reset(seed=queue[:n])
+    expected = [env.reset(seed=s)[0] for env, s in zip(singles, queue[:n])]
+    policy = random_policy(env_id, 6)
+    nxt, done, truncations = n, 0, 0
+    playing = np.ones(n, dtype=bool)
+    while playing.any():
+        actions = policy(obs).astype(np.int64)
+        reward, terminated, truncated = vec.advance(actions)
+        info = vec.current_info()
+        ended = []
+        for i in np.flatnonzero(playing).tolist():
+            expected[i], r, te, tr, inf = singles[i].step(int(actions[i]))
+            assert (reward[i], terminated[i], truncated[i]) == (r, te, tr), (i, done)
+            assert all(info[k][i] == inf[k] for k in vec.info_keys)
+            if te or tr:
+                ended.append(i)
+                done += 1
+                truncations += tr
+        restart = ended[: len(queue) - nxt]
+        for i in ended[len(restart):]:
+            playing[i] = False
+        if restart:
+            seeds = queue[nxt : nxt + len(restart)]
+            nxt += len(restart)
+            vec.restart(np.array(restart), seeds)
+            for i, s in zip(restart, seeds):
+                expected[i] = singles[i].reset(seed=s)[0]
+        obs = vec.observation()
+        for i in np.flatnonzero(playing).tolist():
+            assert obs[i].tobytes() == expected[i].tobytes(), (i, done)
+    assert done == len(queue) and truncations >= 1
