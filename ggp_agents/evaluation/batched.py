@@ -43,14 +43,18 @@ from gymnasium import spaces
 from ggp_agents.envs import exact_vector_class, make_vector_env, plain_time_limit
 from ggp_agents.evaluation.core import EnvTask, EvalResult, EvaluationError, FitnessKeyError, episode_fitness, missing_fitness_key
 from ggp_agents.evaluation.rollout import Episodes, activate_rows, argmax0, argmax_list, lockstep
-from ggp_agents.network import Network, stack
+from ggp_agents.network import Network, NetworkRows, stack
 
-__all__ = ["BatchedBackend", "PER_ROW", "TAIL"]
+__all__ = ["BatchedBackend", "PER_ROW", "TAIL", "WIDTH"]
 
 #: Episodes left at which the vector phase hands the survivors to single envs (see the module
 #: docstring): one vector step costs about as much as this many episodes stepped one by one in
 #: Python (measured on Flappy Bird: 16 and 32 alike, 4 and 64 slower).
 TAIL = 16
+
+#: Slots of the vector env (see the module docstring): a generation of N episodes plays on
+#: min(N, WIDTH) sub-envs, each starting the next queued episode when its own ends.
+WIDTH = 1 << 30
 
 #: Rows on single envs at or below which plain-Python network passes are cheaper than one
 #: batched pass (the same floats either way).
@@ -67,9 +71,12 @@ class BatchedBackend:
 
     name = "batched"
 
-    def __init__(self, task: EnvTask, workers: int | None = None, tail: int | None = None):
+    def __init__(self, task: EnvTask, workers: int | None = None, tail: int | None = None, width: int | None = None):
         if tail is not None and (isinstance(tail, bool) or not isinstance(tail, (int, np.integer)) or tail < 0):
             raise ValueError(f"invalid tail={tail!r}: expected an integer >= 0, or None for the default")
+        if width is not None and (isinstance(width, bool) or not isinstance(width, (int, np.integer)) or width < 1):
+            raise ValueError(f"invalid width={width!r}: expected an integer >= 1, or None for the default ({WIDTH})")
+        self.width = WIDTH if width is None else int(width)
         self.task = task
         self.env, self.adapter = task.make()
         self._where = task.env_id if self.env.spec is None else self.env.spec.id
@@ -147,60 +154,77 @@ class BatchedBackend:
         return gen.result()
 
     def _run_vector(self, gen: Episodes, batch):
-        """Play every row on the vector env until at most ``tail`` are left; move those to single envs."""
-        envs = self._vector_env(gen.N)
+        """Play every episode on a vector env of ``min(N, width)`` slots, each slot starting the next
+        queued episode when its own ends, until the queue is empty and at most ``tail`` are left;
+        move those to single envs."""
+        N = gen.N
+        W = min(N, self.width)
+        envs = self._vector_env(W)
         fitness_key, start = self.task.fitness_key, self.adapter.start
-        obs, _ = envs.reset(seed=gen.seed_of)
-        N, n_in = gen.N, self.adapter.n_inputs
-        totals = np.zeros(N)  # running returns; a finished row's is recorded and then ignored
-        alive = np.ones(N, dtype=np.bool_)  # rows whose episode is still on
-        n_live = N
-        net, computed = batch, None  # computed: the rows `net` computes (None: all, as (P, K))
-        n_computed = N
-        actions = np.full(N, start, dtype=np.int64)  # rows not computed keep a valid action
-        S = batch.initial_state(N)  # recurrent networks' states, a column per row computed; None if feed-forward
-        t = 0
-        while n_live > self.tail:
-            V = obs.reshape(N, n_in).T  # feature-major; float32 values, as SpaceAdapter.encode gives them
+        seed_of, network_of = gen.seed_of, gen.network_of
+        obs, _ = envs.reset(seed=seed_of[:W])
+        episode = np.arange(W)  # the episode (row of gen) each slot plays
+        queued = W  # the next episode to start
+        rows = NetworkRows(batch, network_of[:W])  # slot j computes its episode's network
+        totals = np.zeros(W)  # running returns; a finished slot's is recorded and then ignored
+        alive = np.ones(W, dtype=np.bool_)  # slots whose episode is still on
+        n_live = W
+        net, computed = None, None  # once the queue is empty: the live slots' own batch and the slots it computes
+        n_computed = W
+        actions = np.full(W, start, dtype=np.int64)  # slots not computed keep a valid action
+        S = rows.initial_state()  # recurrent networks' states, a column per slot computed; None if feed-forward
+        while queued < N or n_live > self.tail:
+            V = obs.T  # feature-major; float32 values, as SpaceAdapter.encode gives them
             if computed is None:
-                np.add(argmax0(net.activate_columns(V, gen.K, S)), start, out=actions)
+                np.add(argmax0(rows.activate_columns(V, S)), start, out=actions)
             else:
                 actions[computed] = argmax0(net.activate_columns(V[:, computed], 1, S)) + start
-            t += 1
-            # actions in range by construction; finished rows are ignored, so not reset
-            obs, reward, terminated, truncated = envs.step_unchecked(actions, autoreset=False)
-            totals += reward  # the same float64 additions as a one-episode loop's for the rows alive
+            # actions in range by construction; finished slots are ignored, so not reset
+            reward, terminated, truncated = envs.advance(actions)
+            totals += reward  # the same float64 additions as a one-episode loop's for the slots alive
             gen.steps += n_live
             ended = alive & (terminated | truncated)
             if ended.any():
                 ended = np.flatnonzero(ended)
                 if fitness_key is None:
-                    gen.fitness[ended] = totals[ended]
+                    gen.fitness[episode[ended]] = totals[ended]
                 else:
                     info = envs.current_info()
                     mask = info.get("_" + fitness_key)
                     if fitness_key not in info or mask is None or not np.all(mask[ended]):
                         raise missing_fitness_key(fitness_key, info, self._where)
-                    gen.fitness[ended] = np.asarray(info[fitness_key], dtype=np.float64)[ended]
-                alive[ended] = False
-                n_live -= ended.size
-                if 0 < n_live <= n_computed // 2:  # compute only the live rows
-                    live = np.flatnonzero(alive)
-                    if S is not None:  # their states come along
-                        S = S[:, live if computed is None else np.searchsorted(computed, live)]
-                    computed = live
-                    net = batch.select(gen.network_of[computed])
-                    n_computed = n_live
-        # the tail: each live row goes on in a single env given its state (GameVectorEnv.export)
+                    gen.fitness[episode[ended]] = np.asarray(info[fitness_key], dtype=np.float64)[ended]
+                if queued < N:  # the next episodes start in the first slots freed
+                    new = ended[: N - queued]
+                    ended = ended[new.size :]
+                    episodes = np.arange(queued, queued + new.size)
+                    queued += new.size
+                    episode[new] = episodes
+                    totals[new] = 0.0
+                    envs.restart(new, [seed_of[e] for e in episodes.tolist()])
+                    rows.assign(new, network_of[episodes])
+                    if S is not None:
+                        S[:, new] = 0.0  # a new episode's state
+                if ended.size:
+                    alive[ended] = False
+                    n_live -= ended.size
+                    if queued == N and 0 < n_live <= n_computed // 2:  # compute only the live slots
+                        live = np.flatnonzero(alive)
+                        if S is not None:  # their states come along
+                            S = S[:, live if computed is None else np.searchsorted(computed, live)]
+                        computed = live
+                        net = batch.select(network_of[episode[computed]])
+                        n_computed = n_live
+            obs = envs.observation()
+        # the tail: each live slot's episode goes on in a single env given its state (GameVectorEnv.export)
         live = np.flatnonzero(alive)
         singles = self._single_envs(live.size)
-        for env, r in zip(singles, live.tolist()):
-            envs.export(r, env.unwrapped)
+        elapsed = [envs.export(j, env.unwrapped) for env, j in zip(singles, live.tolist())]
         states = None
-        if S is not None:  # each row's state, in its network's own layout
+        if S is not None:  # each episode's state, in its network's own layout
             at = live if computed is None else np.searchsorted(computed, live)
-            states = [batch.row_state(S[:, j], p) for j, p in zip(at.tolist(), gen.network_of[live].tolist())]
-        return live.tolist(), singles, list(obs[live]), totals[live].tolist(), [t] * live.size, states
+            states = [batch.row_state(S[:, j], p) for j, p in zip(at.tolist(), network_of[episode[live]].tolist())]
+        return episode[live].tolist(), singles, list(obs[live]), totals[live].tolist(), elapsed, states
 
     def _run_singles(self, gen: Episodes, batch, rows: list[int], envs: list, obs: list, totals, elapsed, states) -> None:
         """Play ``rows`` to their ends on their single envs ``envs`` from ``obs``, on the lockstep core.

@@ -7,7 +7,7 @@ import numpy as np
 from ggp_agents.network.activations import ACTIVATIONS
 from ggp_agents.network.single import Network
 
-__all__ = ["NetworkBatch", "stack"]
+__all__ = ["NetworkBatch", "NetworkRows", "stack"]
 
 
 class NetworkBatch:
@@ -147,7 +147,7 @@ class NetworkBatch:
         self._check_state(state, P * B)
         v = np.empty((self.n_inputs + sum(self.sizes), P * B))  # row p * B + b: network p, input b
         v[: self.n_inputs] = X.reshape(P * B, self.n_inputs).T
-        return self._forward(v, B, state).T.reshape(P, B, self.n_outputs)
+        return self._forward(v, self._layout(B), state).T.reshape(P, B, self.n_outputs)
 
     def activate_columns(self, V, B: int, state: np.ndarray | None = None) -> np.ndarray:
         """:meth:`activate` with inputs and outputs feature-major: ``V`` of shape ``(n_inputs, P * B)``
@@ -161,16 +161,19 @@ class NetworkBatch:
         self._check_state(state, self.P * B)
         v = np.empty((self.n_inputs + sum(self.sizes), self.P * B))
         v[: self.n_inputs] = V
-        return self._forward(v, B, state)
+        return self._forward(v, self._layout(B), state)
 
-    def _forward(self, v: np.ndarray, B: int, state: np.ndarray | None = None) -> np.ndarray:
+    def _forward(self, v: np.ndarray, layout: tuple, state: np.ndarray | None = None) -> np.ndarray:
         """Fill the node rows of ``v`` (inputs in its first rows) layer by layer; the outputs ``(n_outputs, R)``.
 
-        A recurrent batch adds each node's recurrent terms after its feed-forward ones, from
-        ``state`` (the previous step's node values), and writes this step's into it at the end.
+        ``layout``: per layer, the weights of every row of the pass, ``(n_cols, size, R)``, the
+        recurrent ones, and the term buffers whose first row holds the biases (:meth:`_layout`,
+        :class:`NetworkRows`). A recurrent batch adds each node's recurrent terms after its
+        feed-forward ones, from ``state`` (the previous step's node values), and writes this
+        step's into it at the end.
         """
         hidden = ACTIVATIONS[self.hidden_activation]
-        weights, rweights, buffers = self._layout(B)
+        weights, rweights, buffers = layout
         R = v.shape[1]
         last = len(self.weights) - 1
         for l, (start, size, cols, wt, terms) in enumerate(zip(self._starts, self.sizes, self._cols, weights, buffers)):
@@ -214,6 +217,58 @@ class NetworkBatch:
                     return ACTIVATIONS[self.output_activation](out)
                 v[start : start + size] = hidden(out)
         raise AssertionError("unreachable")
+
+
+class NetworkRows:
+    """The rows of a pass, row ``j`` computing network ``index[j]`` of ``batch``; which network a row
+    computes can change between passes (:meth:`assign`).
+
+    For an evaluator that keeps a fixed number of slots busy, each playing one episode after
+    another, of any candidate: the weights are gathered per row once (``(n_cols, size, R)`` per
+    layer, as :meth:`NetworkBatch.activate_columns` lays them out) and a new episode in a slot
+    rewrites only that slot's column. The forward pass is the batch's, term for term, so every
+    row's outputs are its network's own, bit for bit, whatever the other rows compute.
+    """
+
+    def __init__(self, batch: NetworkBatch, index):
+        index = np.array(index, dtype=np.intp)
+        if index.ndim != 1 or index.size == 0 or index.min() < 0 or index.max() >= batch.P:
+            raise ValueError(f"NetworkRows takes a non-empty 1-D array of network indices in 0..{batch.P - 1}")
+        self.batch, self.index, self.R = batch, index, index.size
+        self._weights = [w[:, :, index] for w in batch._wt]
+        self._rweights = [r[:, :, index] for r in batch._rwt]
+        self._terms = []
+        for l, (b, w) in enumerate(zip(batch._bias0, self._weights)):
+            n_rec = self._rweights[l].shape[0] if self._rweights else 0
+            t = np.empty((w.shape[0] + n_rec + 1, b.shape[0], self.R))
+            t[0] = b[:, index]
+            self._terms.append(t)
+        self._v = np.empty((batch.n_inputs + sum(batch.sizes), self.R))
+
+    def assign(self, rows, networks) -> None:
+        """Rows ``rows`` (distinct) compute networks ``networks`` from now on."""
+        rows, networks = np.asarray(rows, dtype=np.intp), np.asarray(networks, dtype=np.intp)
+        self.index[rows] = networks
+        for w, src in zip(self._weights, self.batch._wt):
+            w[:, :, rows] = src[:, :, networks]
+        for r, src in zip(self._rweights, self.batch._rwt):
+            r[:, :, rows] = src[:, :, networks]
+        for t, b in zip(self._terms, self.batch._bias0):
+            t[0][:, rows] = b[:, networks]
+
+    def initial_state(self) -> np.ndarray | None:
+        """Every row's state at an episode's start (:meth:`NetworkBatch.initial_state`); None if feed-forward."""
+        return self.batch.initial_state(self.R)
+
+    def activate_columns(self, V, state: np.ndarray | None = None) -> np.ndarray:
+        """Outputs ``(n_outputs, R)`` for inputs ``V`` of shape ``(n_inputs, R)``, row ``j`` by network ``index[j]``."""
+        batch = self.batch
+        if V.shape != (batch.n_inputs, self.R):
+            raise ValueError(f"NetworkRows.activate_columns takes inputs of shape ({batch.n_inputs}, {self.R}); got {V.shape}")
+        batch._check_state(state, self.R)
+        v = self._v
+        v[: batch.n_inputs] = V
+        return batch._forward(v, (self._weights, self._rweights, self._terms), state)
 
 
 def stack(networks: list[Network]) -> NetworkBatch:

@@ -160,6 +160,56 @@ def test_the_tail_hands_over_live_episodes_and_plays_them_unwrapped(monkeypatch)
     assert 0 < calls["export"] <= TAIL and calls["step"] > 0 and calls["wrapped"] == 0
 
 
+@pytest.mark.parametrize("algorithm", ["neat", "cne"])
+@pytest.mark.parametrize("env_id", list(ENVS))
+def test_full_occupancy_slots_give_the_serial_fitnesses_and_steps(env_id, algorithm):
+    # 60 episodes on 7 slots: every slot plays episode after episode of any candidate, from a
+    # queue; the fitnesses must not depend on the slot (CartPole: the single envs, no slots).
+    backend = assert_same_evaluations(EnvTask(env_id, ENVS[env_id]), algorithm, width=7)
+    assert backend.width == 7
+
+
+@pytest.mark.parametrize("tail", [0, TAIL])
+@pytest.mark.parametrize("env_id", ["ggp/FlappyBird-v0", "ggp/Pong-v0", "ggp/Snake-v0"])
+def test_time_limits_hit_mid_queue_give_the_serial_fitnesses(env_id, tail, monkeypatch):
+    # A short time limit cuts episodes in slots that then start the next queued episode; a
+    # restarted slot's step count and return start again from 0.
+    from ggp_envs.vector._base import GameVectorEnv
+
+    limit = {"ggp/FlappyBird-v0": 30, "ggp/Pong-v0": 40, "ggp/Snake-v0": 12}[env_id]
+    task = EnvTask(env_id, {"max_episode_steps": limit, **ENVS[env_id]})
+    cut = {"mid-queue": 0}
+    advance = GameVectorEnv.advance
+
+    def counted(self, actions):
+        reward, terminated, truncated = advance(self, actions)
+        cut["mid-queue"] += int((truncated & ~terminated).sum())
+        return reward, terminated, truncated
+
+    monkeypatch.setattr(GameVectorEnv, "advance", counted)
+    assert_same_evaluations(task, "neat", generations=3, width=9, tail=tail)
+    assert cut["mid-queue"] >= 3
+
+
+def test_network_rows_compute_each_rows_network_bitwise_and_follow_assign():
+    from ggp_agents.network import NetworkRows
+
+    rng = np.random.default_rng(3)
+    *_, networks = evolved_populations("neat", 6, 3, generations=10, pop_size=30)
+    batch = stack(networks)
+    index = rng.integers(len(networks), size=11)
+    rows = NetworkRows(batch, index)
+    for _ in range(4):
+        X = rng.normal(size=(11, 6)) * 3
+        out = rows.activate_columns(X.T.copy())
+        for j, p in enumerate(index.tolist()):
+            assert out[:, j].tobytes() == networks[p].activate(X[j]).tobytes()
+        changed = rng.choice(11, size=4, replace=False)
+        index[changed] = rng.integers(len(networks), size=4)
+        rows.assign(changed, index[changed])
+    assert rows.index.tolist() == index.tolist()
+
+
 def test_plain_time_limit_reads_gym_makes_wrappers_and_refuses_others():
     import gymnasium as gym
 

@@ -119,6 +119,25 @@ def test_every_backend_gives_the_serial_fitnesses_for_recurrent_networks(env_id,
         serial.close()
 
 
+@pytest.mark.parametrize("env_id", ["ggp/FlappyBird-v0", "ggp/Snake-v0"])
+def test_a_slots_recurrent_state_starts_over_with_each_queued_episode(env_id):
+    # 5 slots for 48 episodes: each slot's state must be reset when its next episode starts
+    # (a state carried over from the slot's previous episode changes the fitnesses).
+    task = EnvTask(env_id, {"grid_size": 8} if "Snake" in env_id else {})
+    serial = SerialBackend(task)
+    nets = recurrent_population(serial.adapter.n_inputs, serial.adapter.n_outputs)
+    assert sum(n.is_recurrent for n in nets) >= len(nets) // 2
+    other = make_backend("batched", task)
+    other.width, other.tail = 5, 0
+    try:
+        seeds = generation_seeds(3, 1, 2)
+        a, b = serial.evaluate(nets, seeds), other.evaluate(nets, seeds)
+        assert a.fitnesses.tobytes() == b.fitnesses.tobytes() and a.steps == b.steps
+    finally:
+        other.close()
+        serial.close()
+
+
 def test_recurrent_runs_train_resume_and_write_champions_every_tool_reads(tmp_path):
     cfg = {"network": "recurrent", "pop_size": 20, "add_connection_rate": 0.6}
     result = train("ggp/pong_v0", "neat", config=cfg, generations=3, episodes=1, heldout_episodes=2, out=tmp_path / "pong")
