@@ -174,7 +174,7 @@ def test_full_occupancy_slots_give_the_serial_fitnesses_and_steps(env_id, algori
 def test_time_limits_hit_mid_queue_give_the_serial_fitnesses(env_id, tail, monkeypatch):
     # A short time limit cuts episodes in slots that then start the next queued episode; a
     # restarted slot's step count and return start again from 0.
-    from ggp_envs.vector._base import GameVectorEnv
+    from ggp_envs.vector import GameVectorEnv
 
     limit = {"ggp/FlappyBird-v0": 30, "ggp/Pong-v0": 40, "ggp/Snake-v0": 12}[env_id]
     task = EnvTask(env_id, {"max_episode_steps": limit, **ENVS[env_id]})

@@ -517,7 +517,7 @@ def test_restarted_sub_envs_play_as_single_envs_reset_with_their_seeds(env_id, b
     # each ended sub-env restarts from the next seed of the queue; every episode must be the
     # single env's from reset(seed=...), whichever sub-env plays it, through the seed bank (or,
     # with more seeds in use than bank rows, each drawn into its own row) and time limits.
-    from ggp_envs.vector._base import UniformStreams
+    from ggp_envs.vector import UniformStreams
 
     monkeypatch.setattr(UniformStreams, "bank_rows", bank_rows)
     limit = {"ggp/FlappyBird-v0": 22, "ggp/Pong-v0": 60, "ggp/Snake-v0": 12}[env_id]  # some episodes run to it
