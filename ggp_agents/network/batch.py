@@ -49,23 +49,27 @@ class NetworkBatch:
         recurrent = any(net.recurrent for net in networks)
         n_state = sum(sizes)
         self.recurrent = [np.zeros((P, n_state, size)) for size in sizes] if recurrent else None
-        node_index = []  # per network: the batch state index of each of its own state values
+        node_index = [None] * P  # per network: the batch state index of each of its own state values
+        groups: dict[tuple, list[int]] = {}  # networks of one shape are placed together
         for p, net in enumerate(networks):
+            groups.setdefault((tuple(w.shape for w in net.weights), bool(net.recurrent)), []).append(p)
+        for (shapes, has_recurrent), ps in groups.items():
+            members = [networks[p] for p in ps]
             # column map: network column -> batch column
             cols = list(range(self.n_inputs))
-            k = len(net.weights)
-            for l in range(k):
-                size = net.weights[l].shape[1]
+            k = len(shapes)
+            for l, (_, size) in enumerate(shapes):
                 L = l if l < k - 1 else len(sizes) - 1
-                rows = np.asarray(cols, dtype=int)
-                self.weights[L][p][rows, :size] = net.weights[l]
-                self.biases[L][p, 0, :size] = net.biases[l]
+                self.weights[L][np.ix_(ps, cols, range(size))] = np.stack([net.weights[l] for net in members])
+                self.biases[L][ps, 0, :size] = np.stack([net.biases[l] for net in members])
                 cols.extend(range(int(starts[L]), int(starts[L]) + size))
             index = np.asarray(cols[self.n_inputs :], dtype=np.intp) - self.n_inputs
-            node_index.append(index)
-            for l, r in enumerate(net.recurrent):
-                L = l if l < k - 1 else len(sizes) - 1
-                self.recurrent[L][p][index, : r.shape[1]] = r
+            for p in ps:
+                node_index[p] = index
+            if has_recurrent:
+                for l, (_, size) in enumerate(shapes):
+                    L = l if l < k - 1 else len(sizes) - 1
+                    self.recurrent[L][np.ix_(ps, index, range(size))] = np.stack([net.recurrent[l] for net in members])
         self.node_index = node_index if recurrent else None
         self._prepare()
 
