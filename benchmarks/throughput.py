@@ -3,12 +3,17 @@
     python benchmarks/throughput.py                  # 8 generations, population 150, 3 episodes
     python benchmarks/throughput.py --skip-serial --generations 120 --repeats 1   # a whole run
     python benchmarks/throughput.py --generations 5 --warmup 20
+    python benchmarks/throughput.py --skip-serial --width 128 --width 256   # full occupancy on fewer slots
 
 Three runs in one process, each repeated ``--repeats`` times (default 3), interleaved; the table
 shows each one's median:
 
 * **ggp batched**: our NEAT on ``ggp/FlappyBird-v0`` with :class:`ggp_agents.evaluation.batched.BatchedBackend`
   (every candidate's episodes in lockstep on one vector env, one batched network pass per step);
+* **ggp batched, W slots** (``--width W``, repeatable): the batched backend with its vector env
+  cut to at most W slots, each playing one queued episode after another (full occupancy; the
+  default width, :data:`ggp_agents.evaluation.batched.WIDTH`, starts a generation's episodes
+  all at once); the same fitnesses;
 * **ggp serial**: the same run on :class:`ggp_agents.evaluation.serial.SerialBackend` (one episode, one
   network call per step). It gets the same seeds and must give the same fitnesses: the table
   says whether every generation's fitnesses were identical;
@@ -173,10 +178,12 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     parser.add_argument("--neat-python-config", type=Path, default=NEAT_PYTHON_CONFIG, help="neat-python XOR config to adapt")
     parser.add_argument("--skip-serial", action="store_true", help="leave out our serial backend")
+    parser.add_argument("--width", type=int, action="append", default=[],
+                        help="also run the batched backend on at most this many vector-env slots (repeatable)")
     parser.add_argument("--repeats", type=int, default=3, help="runs of each, interleaved; the table shows the median (default 3)")
     args = parser.parse_args(argv)
-    if min(args.generations, args.pop_size, args.episodes, args.repeats) < 1 or args.warmup < 0:
-        parser.error("--generations, --pop-size, --episodes and --repeats must be at least 1, --warmup at least 0")
+    if min(args.generations, args.pop_size, args.episodes, args.repeats, *args.width) < 1 or args.warmup < 0:
+        parser.error("--generations, --pop-size, --episodes, --repeats and --width must be at least 1, --warmup at least 0")
     if not args.neat_python_config.is_file():
         parser.error(f"neat-python config not found: {args.neat_python_config} (pass --neat-python-config)")
     try:
@@ -191,6 +198,8 @@ def main(argv=None) -> int:
     task = EnvTask(ENV_ID)
     common = dict(generations=args.generations, warmup=args.warmup, pop_size=args.pop_size, episodes=args.episodes, seed=args.seed)
     makers = [lambda: run_ours("ggp NEAT, batched", BatchedBackend(task), **common)]
+    for w in args.width:
+        makers.append(lambda w=w: run_ours(f"ggp NEAT, batched, {w} slots", BatchedBackend(task, width=w), **common))
     if not args.skip_serial:
         makers.append(lambda: run_ours("ggp NEAT, serial", SerialBackend(task), **common))
     makers.append(lambda: run_neat_python(args.neat_python_config, args.generations, args.episodes, args.seed))
@@ -202,13 +211,13 @@ def main(argv=None) -> int:
     runs = [median_run(done) for done in trials]
     theirs = runs[-1]
 
-    same = "-" if args.skip_serial else ("yes" if runs[0].fitnesses == runs[1].fitnesses else "NO")
+    same = "-" if len(runs) == 2 else ("yes" if all(r.fitnesses == runs[0].fitnesses for r in runs[1:-1]) else "NO")
     repeatable = all(r.fitnesses == done[0].fitnesses for done in trials[:-1] for r in done)
     print()
     print(f"`{command}` (population {args.pop_size}, {args.episodes} episodes per genome, {args.generations} timed "
           f"generations{f' after {args.warmup} untimed ones (ours)' if args.warmup else ''}, seed {args.seed}, "
           f"median of {args.repeats} interleaved runs each, ours identical in every repeat: {'yes' if repeatable else 'NO'}; "
-          f"batched and serial fitnesses identical in every generation: {same})")
+          f"fitnesses of all our runs (batched, serial, slots) identical in every generation: {same})")
     print()
     header = ["run", "env", "generations", "env steps", "eval s", "eval steps/s", "train steps/s", "eval x neat-python",
               "train x neat-python", "best fitness"]

@@ -5,13 +5,20 @@ EvalResult``, ``close()``) and gives the serial backend's fitnesses and step cou
 bit. For a generation of P networks and K seeds it plays all P * K episodes at once:
 
 1. **Vector phase** (envs with an exact vector form, :func:`ggp_agents.envs.exact_vector_class`).
-   One vector env of P * K sub-envs; sub-env ``r = p * K + k`` plays network ``p`` from
-   ``reset(seed=seeds[k])``. Each step makes one forward pass of a
-   :class:`~ggp_agents.network.NetworkBatch` over all P networks, fed the vector env's
-   observations feature-major (:meth:`NetworkBatch.activate_columns`), and one
-   ``step_unchecked`` of the vector env (the actions are in range by construction). A sub-env
-   whose episode ends is masked from then on (and not autoreset). When half the rows computed
-   are finished, the batch is cut down to the live ones (:meth:`NetworkBatch.select`).
+   The P * K episodes (episode ``r = p * K + k``: network ``p`` from ``reset(seed=seeds[k])``)
+   queue for the ``W = min(P * K, width)`` slots of one vector env (full occupancy): slot ``j``
+   plays one episode after another, and when its episode ends the next queued one starts in it
+   (``GameVectorEnv.restart`` with that episode's seed; its return and recurrent state start
+   again from 0). Each step makes one forward pass over the slots, each computing its
+   episode's network (:class:`~ggp_agents.network.NetworkRows`: the weights gathered per slot,
+   a new episode rewrites its slot's column), fed the vector env's observations
+   feature-major, and one ``advance`` of the vector env (the actions are in range by
+   construction). Once the queue is empty, a slot whose episode ends is masked from then on
+   (and not reset); when half the slots computed are finished, the pass is cut down to the
+   live ones (:meth:`NetworkBatch.select`). The default :data:`WIDTH` is larger than a
+   generation usually is, so all its episodes start at once: measured on Flappy Bird, a step
+   costs ~100 us of numpy calls plus well under 1 us per slot, so fewer, wider steps win; the
+   queue bounds the vector env's size (and memory) for generations of more than WIDTH episodes.
 2. **Single envs**, on the lockstep core (:func:`~ggp_agents.evaluation.rollout.lockstep`). A
    vector env costs about the same per step whether 450 or 5 of its sub-envs are still playing,
    so when at most ``tail`` episodes are left each goes on in a single env of its own, given the
@@ -53,8 +60,11 @@ __all__ = ["BatchedBackend", "PER_ROW", "TAIL", "WIDTH"]
 TAIL = 16
 
 #: Slots of the vector env (see the module docstring): a generation of N episodes plays on
-#: min(N, WIDTH) sub-envs, each starting the next queued episode when its own ends.
-WIDTH = 1 << 30
+#: min(N, WIDTH) sub-envs, each starting the next queued episode when its own ends. Measured on
+#: Flappy Bird (benchmarks/RESULTS.md, "Full occupancy"): all episodes at once is as fast as or
+#: faster than any narrower queue up to N = 4,500 (0.45x at 64 slots, 0.8x at 256 for N = 450;
+#: 0.96x at 2,048 for N = 4,500), so the queue starts past 4,096 episodes.
+WIDTH = 4096
 
 #: Rows on single envs at or below which plain-Python network passes are cheaper than one
 #: batched pass (the same floats either way).
@@ -66,7 +76,8 @@ class BatchedBackend:
 
     ``workers`` is accepted for the common backend signature and ignored: the batched backend
     runs in one process. ``tail`` is the number of episodes left at which the vector phase hands
-    them to single envs (0: never; None: :data:`TAIL` for a vector form, else 0).
+    them to single envs (0: never; None: :data:`TAIL` for a vector form, else 0); ``width`` the
+    vector env's slots at most (None: :data:`WIDTH`).
     """
 
     name = "batched"
