@@ -7,6 +7,10 @@
     ggp resume RUN_DIR [--generations N]   continue a run from its last checkpoint
     ggp eval CHAMPION [--episodes N]       fitness of a saved champion on seeds S, S+1, ...
     ggp play CHAMPION [--episodes N]       watch a champion play in a window
+    ggp play ENV_ID [--versus OPPONENT]    play it yourself, from the keyboard
+
+CHAMPION is a champion.json, the run directory holding one, or the name of a champion ggp ships
+(``flappy_bird``, ``pong``, ``snake``, ``platformer``: :mod:`ggp_agents.champions`).
 
 Exit codes: 0 done; 1 the work failed (a corrupt or foreign file, an env that cannot be made,
 an evaluation that failed); 2 the command line is wrong (an unknown option, env id or choice, a
@@ -345,20 +349,29 @@ class _EpisodeRecorder(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
 
-def _play_episodes(args, render_mode: str | None) -> tuple[list[float], list[list[str]], list[str]]:
+def _find_champion(text: str):
+    """The champion ``text`` names (a path or a shipped name); an unknown name is a usage error listing the shipped ones."""
+    from ggp_agents.champions import UnknownChampion, find_champion
+
+    try:
+        return find_champion(text)
+    except UnknownChampion as e:
+        raise UsageError(str(e)) from None
+
+
+def _play_episodes(args, render_mode: str | None, champion=None) -> tuple[list[float], list[list[str]], list[str]]:
     """Play ``args.episodes`` episodes of ``args.champion``: the fitnesses and a table of them.
 
     The fitness of an episode is :func:`ggp_agents.evaluation.serial.run_episode`'s, with the
     champion's training ``fitness_key``: the same figure training and ``Champion.evaluate`` use.
     """
-    from ggp_agents import load_champion
     from ggp_agents.evaluation.serial import run_episode
 
     if args.episodes < 1:
         raise UsageError(f"argument --episodes: expected at least 1, got {args.episodes}")
     if args.seed < 0:
         raise UsageError(f"argument --seed: expected a seed >= 0, got {args.seed}")
-    champion = load_champion(args.champion)
+    champion = champion or _find_champion(args.champion)
     d = champion.data
     fitness_key = (d.get("heldout") or {}).get("fitness_key")
     kwargs = f" {champion.env_kwargs}" if champion.env_kwargs else ""
@@ -406,14 +419,49 @@ def cmd_eval(args) -> int:
 def cmd_play(args) -> int:
     import pygame
 
+    from ggp_agents import keyboard
+    from ggp_agents.champions import UnknownChampion
+
     try:
-        fitnesses, _, _ = _play_episodes(args, render_mode="human")
+        target = keyboard.what_to_play(args.champion)
+    except UnknownChampion as e:
+        raise UsageError(str(e)) from None
+    try:
+        if isinstance(target, str):
+            return _play_keyboard(args, target)
+        if args.versus is not None or args.env_arg:
+            raise UsageError("--versus and --env-arg are for playing an env id yourself; a champion plays the env it was trained on")
+        fitnesses, _, _ = _play_episodes(args, render_mode="human", champion=target)
     except pygame.error as e:
         raise CommandError(
             f"cannot open a window: pygame says {e!s}; play needs a display (set DISPLAY), "
             "or set SDL_VIDEODRIVER=dummy to run without showing anything"
         ) from None
     _print_mean(fitnesses, args.seed)
+    return 0
+
+
+def _play_keyboard(args, env_id: str) -> int:
+    """``ggp play ENV_ID``: the keyboard loop of :mod:`ggp_agents.keyboard`, and what it did."""
+    from ggp_agents import keyboard
+    from ggp_agents.champions import UnknownChampion
+    from ggp_agents.envs import TWO_PLAYER
+
+    if args.seed < 0:
+        raise UsageError(f"argument --seed: expected a seed >= 0, got {args.seed}")
+    if args.versus is not None and env_id not in TWO_PLAYER:
+        raise UsageError(f"argument --versus: --versus is for two-player ids ({', '.join(TWO_PLAYER)}); {env_id} is played alone")
+    try:
+        env_kwargs = parse_env_args(args.env_arg)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    try:
+        result = keyboard.play_env(env_id, versus=args.versus, env_kwargs=env_kwargs, seed=args.seed)
+    except UnknownChampion as e:
+        raise UsageError(f"argument --versus: expected 'computer' or a champion; {e}") from None
+    scores = "; ".join(f"{i}: {s}" for i, s in enumerate(result.scores, 1) if s)
+    print(f"{env_id}: {_plural(result.episodes, 'episode')}, {result.steps} steps, {result.frames} frames, "
+          f"ended by {result.ended_by}" + (f"; scores {scores}" if scores else ""))
     return 0
 
 
@@ -483,12 +531,22 @@ def build_parser() -> argparse.ArgumentParser:
 
     for name, func, what in (
         ("eval", cmd_eval, "evaluate a champion on seeds S, S+1, ... and print each episode's fitness and the mean"),
-        ("play", cmd_play, "watch a champion play in a window (render_mode='human')"),
+        ("play", cmd_play, "watch a champion play in a window (render_mode='human'), or play an env id yourself from the keyboard"),
     ):
         p = sub.add_parser(name, help=what.split(" and print")[0], description=what[0].upper() + what[1:] + ".")
-        p.add_argument("champion", metavar="CHAMPION", help="a champion.json, or a run directory holding one")
-        p.add_argument("--episodes", type=int, metavar="N", default=10 if name == "eval" else 3, help="episodes to play (default: %(default)s)")
+        champion_help = "a champion.json, a run directory holding one, or a shipped champion's name (flappy_bird, pong, snake, platformer)"
+        if name == "play":
+            p.add_argument("champion", metavar="CHAMPION|ENV_ID", help=f"{champion_help}; or an env id to play yourself "
+                           "(keys on screen; R restarts, P pauses, Esc or Q quits)")
+        else:
+            p.add_argument("champion", metavar="CHAMPION", help=champion_help)
+        p.add_argument("--episodes", type=int, metavar="N", default=10 if name == "eval" else 3,
+                       help="episodes a champion plays (default: %(default)s)")
         p.add_argument("--seed", type=int, metavar="S", default=0, help="reset seed of the first episode (default: %(default)s)")
+        if name == "play":
+            p.add_argument("--versus", metavar="OPPONENT", help="for a two-player id (ggp/pong_v0): 'computer' or a champion takes "
+                           "the right paddle (default: two people, W/S and the arrows)")
+            p.add_argument("--env-arg", action="append", metavar="KEY=VALUE", help="a keyword argument for the env you play, repeatable")
         p.set_defaults(func=func)
 
     from ggp_agents.reports.record import add_record_arguments, run_record
@@ -498,7 +556,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Play CHAMPION in rgb_array mode with no display and write an MP4 or a GIF with the "
                        "score and episode number on every frame (needs the report extra: pip install 'ggp[report]').")
     add_record_arguments(p)
-    p.set_defaults(func=lambda args: run_record(args) and 0)
+    p.set_defaults(func=lambda args: _with_champion_names(run_record, args) and 0)
 
     p = sub.add_parser("report", help="write report.html and report.md for a run directory",
                        description="Write a self-contained report.html and a report.md into RUN_DIR: summary table, "
@@ -508,6 +566,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=lambda args: run_report(args) and 0)
 
     return parser
+
+
+def _with_champion_names(run, args):
+    """``run(args)``, an unknown champion name a usage error (listing the shipped names)."""
+    from ggp_agents.champions import UnknownChampion
+
+    try:
+        return run(args)
+    except UnknownChampion as e:
+        raise UsageError(str(e)) from None
 
 
 def _expected_errors() -> tuple[type[BaseException], ...]:

@@ -1,5 +1,11 @@
 """What every ggp game shares: argument and action checks, rendering, play after the end, state hand-off.
 
+Keyboard play: a game's ``get_keys_to_action()`` maps sorted tuples of pygame key codes to
+actions, as :func:`gymnasium.utils.play.play` expects (built with :func:`ggp_envs.keys.key_bindings`);
+``keyboard_noop`` is the action while no listed combination is held (pass it as ``play``'s
+``noop``: Gymnasium 1.4 refuses an empty tuple in the mapping), ``keyboard_help`` says the keys
+in words and ``keyboard_hold`` whether a held key goes on acting (False: a press acts once).
+
 A game subclasses :class:`GameEnv` and writes only what is its own: ``reset``, ``step``
 (calling :meth:`GameEnv._action_index` first and :meth:`GameEnv._finished_step` once the
 episode is over) and ``_draw(canvas)``, which paints one frame on a
@@ -52,6 +58,12 @@ class GameEnv(gym.Env):
     height: int = 240
     observation_names: tuple[str, ...] = ()
     action_names: tuple[str, ...] = ()
+    #: the action while no key combination of :meth:`get_keys_to_action` is held
+    keyboard_noop: Any = 0
+    #: the keys in words, for the screen and the README
+    keyboard_help: str = ""
+    #: True: a held key acts every step; False: a key press acts on one step (a turn in Snake)
+    keyboard_hold: bool = True
 
     def __init__(self, render_mode: str | None = None):
         self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])

@@ -18,6 +18,7 @@ from gymnasium import spaces
 
 from ggp_envs._base import GameEnv
 from ggp_envs.canvas import load_pygame
+from ggp_envs.keys import key_bindings
 
 __all__ = ["DoublePoleEnv", "accelerations", "derivatives", "heuristic", "rk4_step"]
 
@@ -257,6 +258,11 @@ class DoublePoleEnv(GameEnv):
     applies it, as Wieland's equations do, and so does this (0.0005 N against 10 N: it hardly
     matters). No code was copied.
 
+    ## Keyboard
+
+    Left or A pushes the cart left with the full 10 N, Right or D right, no key no force
+    (:meth:`get_keys_to_action`, ``keyboard_noop = [0.0]``). By hand it is very hard.
+
     ## Version History
 
     - v0: first version.
@@ -278,6 +284,14 @@ class DoublePoleEnv(GameEnv):
     width = 640
     height = 280
     action_names = ("force",)
+    keyboard_noop = np.zeros(1, dtype=np.float32)
+    keyboard_help = "Left or A: push the cart left, Right or D: push it right"
+
+    def get_keys_to_action(self) -> dict[tuple[int, ...], np.ndarray]:
+        """Keyboard play (:func:`gymnasium.utils.play.play` with ``noop=np.zeros(1, np.float32)``,
+        ``ggp play``): Left or A pushes the cart left with the full force, Right or D right; no key, no force."""
+        left, right = np.full(1, -1.0, np.float32), np.full(1, 1.0, np.float32)
+        return key_bindings((left, ["LEFT", "a"]), (right, ["RIGHT", "d"]))
 
     def __init__(self, velocities: bool = True, random_start: bool = False, render_mode: str | None = None):
         super().__init__(render_mode=render_mode)

@@ -14,6 +14,7 @@ from gymnasium import spaces
 
 from ggp_envs._base import GameEnv, check_range
 from ggp_envs.canvas import load_pygame
+from ggp_envs.keys import key_bindings
 
 __all__ = ["FlappyBirdEnv", "heuristic"]
 
@@ -131,6 +132,10 @@ class FlappyBirdEnv(GameEnv):
     :meth:`load_state` puts a whole state in; :meth:`observation` gives the observation of the
     current state.
 
+    ## Keyboard
+
+    Space or Up flaps, no key idles (:meth:`get_keys_to_action`; ``ggp play ggp/FlappyBird-v0``).
+
     ## Version History
 
     - v0: first version.
@@ -159,6 +164,11 @@ class FlappyBirdEnv(GameEnv):
         "pipe2_bottom",
     )
     action_names = ("idle", "flap")
+    keyboard_help = "Space or Up: flap"
+
+    def get_keys_to_action(self) -> dict[tuple[int, ...], int]:
+        """Keyboard play (:func:`gymnasium.utils.play.play`, ``ggp play``): Space or Up flaps; no key idles."""
+        return key_bindings((1, ["SPACE"]), (1, ["UP"]), (1, ["SPACE"], ["UP"]))
 
     def __init__(
         self,

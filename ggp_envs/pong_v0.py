@@ -27,6 +27,7 @@ from pettingzoo.utils.conversions import parallel_to_aec, parallel_to_aec_wrappe
 
 from ggp_envs._base import check_range, check_render_mode
 from ggp_envs.canvas import Canvas
+from ggp_envs.keys import key_bindings
 from ggp_envs.pong import rules as R
 from ggp_envs.pong.draw import draw_pong
 from ggp_envs.pong.rules import PongRules
@@ -101,6 +102,12 @@ class PongParallelEnv(pettingzoo.ParallelEnv):
       same picture as the single-player env, ``paddle_0`` blue, ``paddle_1`` orange, drawn on
       the public ``canvas``, a :class:`~ggp_envs.canvas.Canvas`).
 
+    ## Keyboard
+
+    Two people on one keyboard: ``paddle_0`` (left) W up, S down; ``paddle_1`` (right) Up and
+    Down arrows; no key stays (:meth:`get_keys_to_action`, ``keyboard_noop = 1``). ``ggp play
+    ggp/pong_v0`` plays it; ``--versus CHAMPION`` or ``--versus computer`` takes the right paddle.
+
     ## Version History
 
     * v0: first version.
@@ -114,6 +121,15 @@ class PongParallelEnv(pettingzoo.ParallelEnv):
     }
     observation_names = PongEnv.observation_names
     action_names = PongEnv.action_names
+    keyboard_noop = 1
+    #: each agent's keys in words
+    keyboard_help = {"paddle_0": "W: up, S: down", "paddle_1": "Up: up, Down: down"}
+
+    def get_keys_to_action(self, agent: str) -> dict[tuple[int, ...], int]:
+        """``agent``'s keyboard controls, ``{sorted tuple of pygame key codes: action}``: ``paddle_0``
+        W up, S down; ``paddle_1`` the Up and Down arrows; no key stays (``keyboard_noop``)."""
+        keys = {"paddle_0": ("w", "s"), "paddle_1": ("UP", "DOWN")}[self._known(agent)]
+        return key_bindings((0, [keys[0]]), (2, [keys[1]]))
 
     def __init__(self, render_mode: str | None = None, target_score: int = 11, max_cycles: int = 20_000):
         self.target_score = check_range("target_score", target_score, 1, 100, integer=True)

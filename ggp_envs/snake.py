@@ -15,6 +15,7 @@ from gymnasium import spaces
 
 from ggp_envs._base import GameEnv, check_range
 from ggp_envs.canvas import load_pygame
+from ggp_envs.keys import key_bindings
 
 __all__ = ["SnakeEnv", "heuristic"]
 
@@ -128,6 +129,11 @@ class SnakeEnv(GameEnv):
     :meth:`load_state` puts a whole state in; :meth:`set_snake`, :meth:`set_food` and
     :meth:`place_food` change the position; :meth:`observation` is the current observation.
 
+    ## Keyboard
+
+    Left or A turns left, Right or D turns right, no key goes straight (:meth:`get_keys_to_action`,
+    ``keyboard_noop = 1``). In ``ggp play ggp/Snake-v0`` a key press turns once, however long it is held.
+
     ## Version History
 
     - v0: first version.
@@ -165,6 +171,14 @@ class SnakeEnv(GameEnv):
         "length",
     )
     action_names = ("left", "straight", "right")
+    keyboard_noop = 1
+    keyboard_help = "Left or A: turn left, Right or D: turn right (one turn a press)"
+    keyboard_hold = False
+
+    def get_keys_to_action(self) -> dict[tuple[int, ...], int]:
+        """Keyboard play (:func:`gymnasium.utils.play.play` with ``noop=1``, ``ggp play``): Left or A
+        turns left, Right or D turns right, no key goes straight (turns are relative to the heading)."""
+        return key_bindings((0, ["LEFT", "a"]), (2, ["RIGHT", "d"]))
 
     def __init__(self, grid_size: int = 16, starvation_factor: float = 2.0, render_mode: str | None = None):
         super().__init__(render_mode)

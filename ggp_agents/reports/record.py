@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ggp_agents.champion import Champion, load_champion
+from ggp_agents.champions import find_champion
 from ggp_agents.envs import TWO_PLAYER, agent_spaces, make_env, resolve
 from ggp_agents.reports._optional import require
 from ggp_agents.selfplay.matches import COMPUTER
@@ -250,7 +251,7 @@ def record(
     if fps is not None and not (isinstance(fps, (int, float)) and not isinstance(fps, bool) and math.isfinite(fps) and fps > 0):
         raise ValueError(f"invalid fps={fps!r}: expected a positive number (or None for the env's render_fps)")
     if not isinstance(champion, Champion):
-        champion = load_champion(champion)
+        champion = find_champion(champion)
     _check_rgb_array(champion)
     env, adapter = champion.make_env(render_mode="rgb_array")
     fps = float(fps) if fps is not None else env_render_fps(env)
@@ -284,10 +285,11 @@ def record(
 # ------------------------------------------------------------------------------ command line
 def add_record_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The arguments of ``ggp record`` (for a subcommand parser)."""
-    parser.add_argument("champion", metavar="CHAMPION", help="a champion.json, or the run directory holding one")
+    parser.add_argument("champion", metavar="CHAMPION", help="a champion.json, the run directory holding one, or a shipped champion's name")
     parser.add_argument("--episodes", type=int, default=1, metavar="N", help="episodes to record (default 1)")
     parser.add_argument("--seed", type=int, default=0, metavar="S", help="reset seed of the first episode; the next get S+1, ... (default 0)")
-    parser.add_argument("--out", default=None, metavar="FILE", help="FILE.mp4 or FILE.gif (default: champion.mp4 beside the champion)")
+    parser.add_argument("--out", default=None, metavar="FILE",
+                        help="FILE.mp4 or FILE.gif (default: champion.mp4 beside the champion; NAME.mp4 here for a shipped one)")
     parser.add_argument("--fps", type=float, default=None, metavar="F", help="frames per second (default: the env's render_fps)")
     parser.add_argument(
         "--max-steps", type=int, default=DEFAULT_MAX_STEPS, metavar="N",
@@ -301,9 +303,11 @@ def run_record(args: argparse.Namespace) -> Path:
     champion = Path(args.champion)
     if args.out is not None:
         out = Path(args.out)
-    else:
+    elif champion.is_file() or (champion / "champion.json").is_file() or champion.suffix.lower() == ".json":
         out = (champion if champion.is_dir() else champion.parent) / "champion.mp4"
-    path = record(champion, out, episodes=args.episodes, seed=args.seed, fps=args.fps, max_steps=args.max_steps or None)
+    else:  # a shipped champion's name: never write into the installed package
+        out = Path(f"{args.champion}.mp4")
+    path = record(args.champion, out, episodes=args.episodes, seed=args.seed, fps=args.fps, max_steps=args.max_steps or None)
     print(path)
     return path
 

@@ -20,6 +20,7 @@ from gymnasium import spaces
 
 from .._base import GameEnv
 from ..canvas import load_pygame
+from ..keys import key_bindings
 from .level import LEVELS, ROWS, TILE, Level, load_level
 from .physics import (
     DT,
@@ -171,6 +172,11 @@ class PlatformerEnv(GameEnv):
     pymunk objects), :meth:`observation` and :meth:`current_info` (what ``step`` would return
     now).
 
+    ## Keyboard
+
+    Right walks, Right+Shift runs, Up or Space jumps (with Right: forwards, with Right+Shift: a
+    running jump), Left walks back; no key idles (:meth:`get_keys_to_action`).
+
     ## Version History
 
     - v0: first version.
@@ -190,6 +196,17 @@ class PlatformerEnv(GameEnv):
     height = 240
     observation_names = _OBS_NAMES
     action_names = ("idle", "right", "right_jump", "right_run", "right_run_jump", "jump", "left")
+    keyboard_help = "Right: walk, Shift: run, Up or Space: jump, Left: back"
+
+    def get_keys_to_action(self) -> dict[tuple[int, ...], int]:
+        """Keyboard play (:func:`gymnasium.utils.play.play`, ``ggp play``): Right walks, with Shift
+        runs, Up or Space jumps (with Right: forwards), Left walks back (with a jump key too: there is
+        no jump backwards); no key, or Shift alone, idles."""
+        jump, run = ["UP", "SPACE"], ["LSHIFT", "RSHIFT"]
+        return key_bindings(
+            (1, ["RIGHT"]), (2, ["RIGHT"], jump), (3, ["RIGHT"], run), (4, ["RIGHT"], run, jump),
+            (5, jump), (5, jump, run), (6, ["LEFT"]), (6, ["LEFT"], jump), (6, ["LEFT"], run), (6, ["LEFT"], run, jump),
+        )
 
     def __init__(self, level: int = 1, render_mode: str | None = None):
         super().__init__(render_mode)

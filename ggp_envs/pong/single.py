@@ -11,6 +11,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ggp_envs._base import GameEnv, check_range
+from ggp_envs.keys import key_bindings
 from ggp_envs.pong import rules as R
 from ggp_envs.pong.draw import draw_pong
 from ggp_envs.pong.rules import ComputerPaddle, PongRules
@@ -92,6 +93,10 @@ class PongEnv(GameEnv):
     aim), each with its ``state_fields``. :meth:`load_state` sets them together (for the batched
     :class:`~ggp_envs.vector.PongVectorEnv`'s hand-off).
 
+    ## Keyboard
+
+    Up or W moves up, Down or S down, no key stays (:meth:`get_keys_to_action`, ``keyboard_noop = 1``).
+
     ## Version History
 
     * v0: first version.
@@ -111,6 +116,13 @@ class PongEnv(GameEnv):
     height = R.HEIGHT
     observation_names = ("own_y", "own_vy", "opponent_y", "ball_x", "ball_y", "ball_vx", "ball_vy")
     action_names = ("up", "stay", "down")
+    keyboard_noop = 1
+    keyboard_help = "Up or W: up, Down or S: down"
+
+    def get_keys_to_action(self) -> dict[tuple[int, ...], int]:
+        """Keyboard play (:func:`gymnasium.utils.play.play` with ``noop=1``, ``ggp play``): Up or W
+        moves the left paddle up, Down or S down; no key stays."""
+        return key_bindings((0, ["UP", "w"]), (2, ["DOWN", "s"]))
 
     def __init__(self, render_mode: str | None = None, target_score: int = 11, computer_speed: float = 3.5,
                  computer_reaction: int = 3, computer_error: float = 0.5):
