@@ -344,3 +344,16 @@ def test_what_to_play_prefers_paths_then_names_then_env_ids(tmp_path):
     (run / "champion.json").write_text((champions.CHAMPIONS_DIR / "pong.json").read_text())
     assert agents_keyboard.what_to_play(str(run)).env_id == "ggp/Pong-v0"
     assert set(playable_ids()) == {*GAMES, "ggp/pong_v0"}
+
+
+def test_readme_lists_every_games_keys_and_the_shipped_figures():
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    section = readme.split("## Play it yourself", 1)[1].split("\n## ", 1)[0]
+    for env_id in GAMES:
+        assert f"`{env_id}`" in section and gym.make(env_id).get_wrapper_attr("keyboard_help") in section, env_id
+    for words in ggp_envs.pong_v0.PongParallelEnv.keyboard_help.values():
+        assert words in section
+    for name, entry in champions.shipped().items():
+        assert f"| `{name}` | `{entry['env_id']}`" in section and f"{entry['heldout']['mean']:.2f}" in section, name
