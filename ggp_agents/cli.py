@@ -529,12 +529,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar (the summary is still printed)")
     p.set_defaults(func=cmd_resume)
 
+    from ggp_agents.champions import shipped
+
     for name, func, what in (
         ("eval", cmd_eval, "evaluate a champion on seeds S, S+1, ... and print each episode's fitness and the mean"),
         ("play", cmd_play, "watch a champion play in a window (render_mode='human'), or play an env id yourself from the keyboard"),
     ):
         p = sub.add_parser(name, help=what.split(" and print")[0], description=what[0].upper() + what[1:] + ".")
-        champion_help = "a champion.json, a run directory holding one, or a shipped champion's name (flappy_bird, pong, snake, platformer)"
+        champion_help = f"a champion.json, a run directory holding one, or a shipped champion's name ({', '.join(shipped())})"
         if name == "play":
             p.add_argument("champion", metavar="CHAMPION|ENV_ID", help=f"{champion_help}; or an env id to play yourself "
                            "(keys on screen; R restarts, P pauses, Esc or Q quits)")
