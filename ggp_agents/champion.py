@@ -1,9 +1,10 @@
 """``champion.json``: a trained player as versioned data, and loading it back safely.
 
-Schema (``format_version`` 2)::
+Schema (``format_version`` 3)::
 
     {
-      "format": "ggp-champion", "format_version": 2, "ggp_version": "0.1.0",
+      "format": "ggp-champion", "format_version": 3, "ggp_version": "0.1.0",
+      "run_id": <the run's id>, "config_hash": <its config's hash>,   # see ggp_agents.training.files
       "algorithm": "neat" | "cne",
       "env_id": "ggp/FlappyBird-v0", "env_kwargs": {...},
       "spaces": {"observation": <signature>, "action": <signature>},
@@ -13,21 +14,26 @@ Schema (``format_version`` 2)::
       "seed": <run seed>, "generation": <generations trained>
     }
 
-Version 2 added recurrent networks (the network's ``"recurrent"`` weights); version 1 files,
-which hold only feed-forward networks, load and play as before. A file that is missing,
-truncated, not JSON, of another format or version, or whose env's spaces differ from the ones it
-was trained on is refused with an error that says which.
+Version 3 added the run's identity and strict JSON (a non-finite figure, such as the held-out
+mean of a run without held-out episodes, is the string ``"NaN"``; see
+:func:`ggp_agents.config.strict_dumps`); version 2 recurrent networks (the network's
+``"recurrent"`` weights); version 1 files, which hold only feed-forward networks, load and play as
+before. A file that is missing, truncated, not JSON, nested too deeply, of another format or
+version, with a field of the wrong type, with weights that are not finite numbers, or whose env's
+spaces differ from the ones it was trained on is refused with an error that says which file and
+which field.
 """
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from ggp_agents import __version__
-from ggp_agents.config import atomic_write_text, read_json_object
+from ggp_agents.config import atomic_write_text, read_json_object, strict_dumps
 from ggp_agents.envs import make_env
 from ggp_agents.evaluation.serial import evaluate_candidate
 from ggp_agents.network import Network
@@ -36,19 +42,26 @@ from ggp_agents.spaces import SpaceAdapter
 __all__ = ["Champion", "load_champion", "save_champion"]
 
 FORMAT = "ggp-champion"
-FORMAT_VERSION = 2
-#: Versions :func:`load_champion` reads (1: feed-forward networks only).
-READABLE_VERSIONS = (1, 2)
+FORMAT_VERSION = 3
+#: Versions :func:`load_champion` reads (1: feed-forward networks only; 2: no run identity).
+READABLE_VERSIONS = (1, 2, 3)
 _REQUIRED = ("algorithm", "env_id", "env_kwargs", "spaces", "network", "fitness", "seed")
+#: The type each field must have: JSON's names for what a message prints.
+_TYPES = {"algorithm": (str, "a string"), "env_id": (str, "a string"), "env_kwargs": (dict, "an object"), "spaces": (dict, "an object"),
+          "network": (dict, "an object"), "fitness": ((int, float), "a number"), "seed": (int, "an integer"),
+          "heldout": ((dict, type(None)), "an object or null"), "generation": ((int, type(None)), "an integer or null")}
 
 
 def save_champion(
-    path, *, algorithm, env_id, env_kwargs, adapter: SpaceAdapter, network: Network, genome, fitness, heldout, seed, generation
+    path, *, algorithm, env_id, env_kwargs, adapter: SpaceAdapter, network: Network, genome, fitness, heldout, seed, generation,
+    run_id: str | None = None, config_hash: str | None = None,
 ) -> None:
     data = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
         "ggp_version": __version__,
+        "run_id": run_id,
+        "config_hash": config_hash,
         "algorithm": algorithm,
         "env_id": env_id,
         "env_kwargs": env_kwargs,
@@ -60,7 +73,7 @@ def save_champion(
         "seed": seed,
         "generation": generation,
     }
-    atomic_write_text(path, json.dumps(data) + "\n")
+    atomic_write_text(path, strict_dumps(data) + "\n")
 
 
 @dataclass
@@ -117,5 +130,16 @@ def load_champion(path: str | os.PathLike) -> Champion:
     missing = [k for k in _REQUIRED if k not in data]
     if missing:
         raise ValueError(f"{path} is missing field(s) {', '.join(missing)}")
-    network = Network.from_dict(data["network"])
+    for name, (types, what) in _TYPES.items():
+        value = data.get(name)
+        if name in data and (not isinstance(value, types) or isinstance(value, bool)):
+            raise ValueError(f"{path}: field {name!r} must be {what}, found {type(value).__name__} {value!r:.80}")
+    try:
+        network = Network.from_dict(data["network"])
+    except ValueError as e:
+        raise ValueError(f"{path}: field 'network': {e}") from None
+    for part in ("weights", "biases", "recurrent"):
+        for i, array in enumerate(getattr(network, part) or ()):
+            if not np.isfinite(array).all():
+                raise ValueError(f"{path}: field 'network.{part}[{i}]' holds NaN or infinite values; a champion's weights must be finite numbers")
     return Champion(data, network, path)

@@ -22,7 +22,13 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Config", "option", "atomic_write_text", "read_json_object"]
+__all__ = ["Config", "option", "atomic_write_text", "decode_nonfinite", "loads_checked", "read_json_object", "strict_dumps"]
+
+#: How a non-finite float is written in ggp's files (strict JSON has no NaN or Infinity); on reading,
+#: these three strings, and the bare tokens older files hold, become floats again (float() reads them too).
+NONFINITE = {"NaN": float("nan"), "Infinity": float("inf"), "-Infinity": float("-inf")}
+#: The deepest nesting a file ggp reads may have (ggp writes a few levels; deeper is not ggp's file).
+MAX_DEPTH = 200
 
 
 def option(default, doc: str, *, low=None, high=None, choices=None, low_open: bool = False):
@@ -53,6 +59,69 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
         raise
 
 
+def _encode_nonfinite(value):
+    """``value`` with every non-finite float (numpy's too) as its :data:`NONFINITE` string."""
+    if isinstance(value, float):
+        if value != value:
+            return "NaN"
+        if value in (float("inf"), float("-inf")):
+            return "Infinity" if value > 0 else "-Infinity"
+        return value
+    if isinstance(value, dict):
+        return {k: _encode_nonfinite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_encode_nonfinite(v) for v in value]
+    return value
+
+
+def strict_dumps(data, **kwargs) -> str:
+    """``json.dumps`` that writes strict JSON: a non-finite float becomes the string ``"NaN"``,
+    ``"Infinity"`` or ``"-Infinity"`` (:func:`decode_nonfinite` reads it back), never a bare token."""
+    return json.dumps(_encode_nonfinite(data), allow_nan=False, **kwargs)
+
+
+def decode_nonfinite(value):
+    """``value`` with the :data:`NONFINITE` strings turned back into floats (the inverse of :func:`strict_dumps`).
+
+    The rule is positional-free: any string exactly ``"NaN"``, ``"Infinity"`` or ``"-Infinity"`` in a
+    file ggp wrote is a float, so those three strings are reserved in ggp's files.
+    """
+    if isinstance(value, str):
+        return NONFINITE.get(value, value)
+    if isinstance(value, dict):
+        return {k: decode_nonfinite(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [decode_nonfinite(v) for v in value]
+    return value
+
+
+def _depth(value, limit: int) -> int:
+    """How deeply ``value`` nests (lists and objects), counted up to ``limit + 1`` (without recursion)."""
+    deepest, stack = 0, [(value, 1)]
+    while stack:
+        v, d = stack.pop()
+        if isinstance(v, (dict, list)):
+            deepest = max(deepest, d)
+            if deepest > limit:
+                return deepest
+            stack.extend((c, d + 1) for c in (v.values() if isinstance(v, dict) else v))
+    return deepest
+
+
+def loads_checked(text: str, path, what: str):
+    """``json.loads`` of a file's ``text``, its non-finite strings decoded; corrupt, truncated or too
+    deeply nested JSON is a ValueError naming ``path``."""
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path} is not a valid {what} (corrupt or truncated JSON: {e})") from None
+    except RecursionError:
+        raise ValueError(f"{path} is not a valid {what}: its JSON is nested too deeply to read") from None
+    if _depth(data, MAX_DEPTH) > MAX_DEPTH:
+        raise ValueError(f"{path} is not a valid {what}: its JSON nests more than {MAX_DEPTH} levels deep")
+    return decode_nonfinite(data)
+
+
 def read_json_object(path: str | os.PathLike, what: str, fmt: str | None = None, version: int | tuple[int, ...] | None = None) -> dict:
     """A JSON object read from ``path``; every way it can be wrong is an error that names the file.
 
@@ -68,10 +137,9 @@ def read_json_object(path: str | os.PathLike, what: str, fmt: str | None = None,
         raise FileNotFoundError(f"{what} not found: {path}") from None
     except UnicodeDecodeError as e:
         raise ValueError(f"{path} is not a valid {what} (not UTF-8 text: {e})") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise ValueError(f"{path} is not a valid {what} (corrupt or truncated JSON: {e})") from None
+    except IsADirectoryError:
+        raise ValueError(f"{path} is a directory, not a {what}") from None
+    data = loads_checked(text, path, what)
     if fmt is not None and (not isinstance(data, dict) or data.get("format") != fmt):
         found = data.get("format") if isinstance(data, dict) else type(data).__name__
         raise ValueError(f"{path} is not a ggp {what}: expected format {fmt!r}, found {found!r}")

@@ -23,11 +23,11 @@ loses only that generation's work.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 import re
 import time
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,16 +35,17 @@ from typing import Any
 import numpy as np
 
 from ggp_agents.champion import save_champion
-from ggp_agents.config import atomic_write_text
+from ggp_agents.config import atomic_write_text, strict_dumps
 from ggp_agents.envs import TWO_PLAYER, agent_spaces, resolve
 from ggp_agents.evaluation.backends import make_backend
-from ggp_agents.evaluation.core import EnvTask
+from ggp_agents.evaluation.core import EnvTask, EvaluationError, FitnessKeyError
 from ggp_agents.evaluation.serial import evaluate_candidate
 from ggp_agents.selfplay import SelfPlayConfig, SelfPlayTask
 from ggp_agents.spaces import SpaceAdapter
 from ggp_agents.training.champion_policy import ChampionPolicy, top_candidates
 from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config
 from ggp_agents.training.files import RunFiles
+from ggp_agents.training.lock import RunLock
 from ggp_agents.training.seeds import generation_seeds, heldout_seeds
 
 __all__ = ["TrainResult", "resume", "train"]
@@ -79,6 +80,7 @@ class TrainResult:
     validation: float | None = None
     confirmation: float | None = None
     solved: bool | None = None
+    heldout_retries: int = 0
 
     def summary(self) -> dict:
         return {
@@ -87,6 +89,7 @@ class TrainResult:
             "champion_confirmation": self.confirmation,
             "heldout_mean": self.heldout_mean,
             "heldout_std": self.heldout_std,
+            "heldout_retries": self.heldout_retries,
             "threshold": self.threshold,
             "solved": self.solved,
             "generations": self.generations,
@@ -142,8 +145,9 @@ def log_row(generation: int, networks, result, seconds: float, metrics: dict, to
 class _Run:
     """One training run's state (shared by :func:`train` and :func:`resume`)."""
 
-    def __init__(self, run_dir: Path, env_id: str, env_kwargs: dict, cfg: TrainConfig, algo_cfg, progress: bool, selfplay_cfg=None):
-        self.files = RunFiles(run_dir)
+    def __init__(self, files: RunFiles, env_id: str, env_kwargs: dict, cfg: TrainConfig, algo_cfg, progress: bool, selfplay_cfg=None):
+        self.files = files
+        run_dir = files.run_dir
         self.run_dir, self.cfg, self.algo_cfg, self.progress = run_dir, cfg, algo_cfg, progress
         env = resolve(env_id, env_kwargs)
         self.env_id, self.env_kwargs = env.env_id, env.env_kwargs
@@ -193,7 +197,7 @@ class _Run:
             "backend": self.backend.state_dict() if hasattr(self.backend, "state_dict") else None,
             "strategy": self.strategy.state_dict(),
         }
-        self._snapshot = (self.strategy.generation, RunFiles.checkpoint_text(self.strategy.generation, state))
+        self._snapshot = (self.strategy.generation, self.files.checkpoint_text(self.strategy.generation, state))
 
     def checkpoint(self) -> Path:
         """Write the last snapshot: a Ctrl-C in the middle of a generation never saves half of one."""
@@ -201,12 +205,27 @@ class _Run:
         return self.files.write_checkpoint(generation, text, self.cfg.keep_checkpoints)
 
     def restore(self, data: dict) -> None:
-        self.strategy.load_state_dict(data["strategy"])
+        """The state of a checkpoint (validated by :meth:`RunFiles.read_checkpoint`); a part the
+        strategy or the champion cannot take is a ValueError naming the file and the field."""
+        where = self.files.loaded_from
+        try:
+            self.strategy.load_state_dict(data["strategy"])
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as e:
+            raise ValueError(f"{where}: field 'strategy' is not a {self.cfg.algorithm} state this ggp reads: {e!r}") from None
+        if self.strategy.generation != data["generation"]:
+            raise ValueError(f"{where}: field 'strategy' is at generation {self.strategy.generation}, the checkpoint at {data['generation']}")
         t = data["trainer"]
         self.evaluations, self.env_steps, self.elapsed = int(t["evaluations"]), int(t["env_steps"]), float(t["elapsed"])
         self.last_best = float(t["last_best"])
-        self.champions.restore(t)
+        try:
+            self.champions.restore(t)
+            if self.champions.champion is not None:
+                self.champions.final()  # the champion's candidate must load
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as e:
+            raise ValueError(f"{where}: field 'trainer.champion' is not a champion this ggp reads: {e!r}") from None
         self._last_row = data.get("log_row")
+        if self._last_row is not None and not isinstance(self._last_row.get("generation"), int):
+            raise ValueError(f"{where}: field 'log_row.generation' must be an integer")
         self._backend_state = data.get("backend")
         self.files.truncate_log(self.strategy.generation, self._last_row)
 
@@ -242,6 +261,12 @@ class _Run:
                 candidates = strategy.ask()
                 networks = [strategy.network(c) for c in candidates]
                 result = backend.evaluate(networks, generation_seeds(cfg.seed, strategy.generation, cfg.episodes))
+                if not np.isfinite(np.asarray(result.fitnesses, dtype=np.float64)).any():
+                    raise EvaluationError(
+                        f"every candidate's fitness on {self.env_id} in generation {strategy.generation + 1} is NaN or infinite: "
+                        "the env's rewards (or its fitness_key values) are not finite numbers. A candidate whose fitness is "
+                        "not finite counts as the worst; when all are, the env needs fixing"
+                    )
                 top = top_candidates(strategy, candidates, result.fitnesses, self.champions.shortlist)
                 metrics = strategy.tell(result.fitnesses)
                 result.steps += self.champions.update(top, networks, backend)
@@ -289,13 +314,16 @@ class _Run:
     def finish(self, stopped_by: str) -> TrainResult:
         strategy, cfg = self.strategy, self.cfg
         champion, fitness = self.champions.final()
+        if champion is None:
+            raise EvaluationError(
+                f"no candidate had a finite fitness on {self.env_id} in {strategy.generation} generation(s), so there is no champion"
+            )
         network = strategy.network(champion)
-        heldout = []
-        if cfg.heldout_episodes:
-            env, adapter = self.task.make()
-            for s in heldout_seeds(cfg.seed, cfg.heldout_episodes):
-                heldout.append(evaluate_candidate(env, adapter, network, [s], cfg.fitness_key)[0])
-            env.close()
+        genome = strategy.candidate_to_data(champion)
+        # saved before the held-out episodes: if they fail, the champion is not lost
+        self.save_champion(network, genome, fitness, {"episodes": cfg.heldout_episodes, "mean": None, "std": None,
+                                                      "fitness_key": cfg.fitness_key})
+        heldout, retries = self.heldout(network)
         mean = float(np.mean(heldout)) if heldout else float("nan")
         std = float(np.std(heldout)) if heldout else float("nan")
         solved = None if self.threshold is None or not heldout else bool(mean >= self.threshold)
@@ -316,7 +344,49 @@ class _Run:
             validation=figures["champion_validation"],
             confirmation=figures["champion_confirmation"],
             solved=solved,
+            heldout_retries=retries,
         )
+        self.save_champion(network, genome, fitness, {"episodes": cfg.heldout_episodes, "mean": mean, "std": std,
+                                                      "fitness_key": cfg.fitness_key, "retries": retries})
+        atomic_write_text(self.run_dir / "summary.json", strict_dumps(result.summary(), indent=2) + "\n")
+        return result
+
+    def heldout(self, network) -> tuple[list[float], int]:
+        """The champion's fitness on each held-out seed, and how many episodes were retried: as in
+        training, an episode that raises is played once more on a fresh env, then reported."""
+        cfg = self.cfg
+        if not cfg.heldout_episodes:
+            return [], 0
+        fitnesses, retries = [], 0
+        env, adapter = self.task.make()
+        try:
+            for s in heldout_seeds(cfg.seed, cfg.heldout_episodes):
+                try:
+                    fitnesses.append(evaluate_candidate(env, adapter, network, [s], cfg.fitness_key)[0])
+                    continue
+                except FitnessKeyError:
+                    raise
+                except Exception as first:
+                    error = first
+                retries += 1
+                try:
+                    env.close()
+                except Exception:  # a broken env may not close; the error to report is the first one
+                    pass
+                env, adapter = self.task.make()
+                try:
+                    fitnesses.append(evaluate_candidate(env, adapter, network, [s], cfg.fitness_key)[0])
+                except Exception as e:
+                    raise EvaluationError(
+                        f"the champion's held-out episode on {self.env_id} (seed {s}) failed twice: {e!r} (first: {error!r}); "
+                        f"champion.json is saved, without held-out figures"
+                    ) from e
+        finally:
+            env.close()
+        return fitnesses, retries
+
+    def save_champion(self, network, genome, fitness: float, heldout: dict) -> None:
+        cfg = self.cfg
         save_champion(
             self.run_dir / "champion.json",
             algorithm=cfg.algorithm,
@@ -324,14 +394,14 @@ class _Run:
             env_kwargs=self.env_kwargs,
             adapter=self.adapter,
             network=network,
-            genome=strategy.candidate_to_data(champion),
+            genome=genome,
             fitness=fitness,
-            heldout={"episodes": cfg.heldout_episodes, "mean": mean, "std": std, "fitness_key": cfg.fitness_key},
+            heldout=heldout,
             seed=cfg.seed,
-            generation=strategy.generation,
+            generation=self.strategy.generation,
+            run_id=self.files.run_id,
+            config_hash=self.files.hash,
         )
-        atomic_write_text(self.run_dir / "summary.json", json.dumps(result.summary(), indent=2) + "\n")
-        return result
 
 
 class _Progress:
@@ -397,13 +467,19 @@ def train(
     algo_cfg = algorithm_config(cfg.algorithm, config, pop_size)
     env_kwargs = dict(env_kwargs or {})
     run_dir = Path(out) if out is not None else _default_run_dir(env_id, cfg.algorithm, cfg.seed)
+    _refuse_existing(run_dir)
+    run = _Run(RunFiles(run_dir, uuid.uuid4().hex), env_id, env_kwargs, cfg, algo_cfg, progress, _selfplay_config(selfplay))
+    with RunLock(run_dir):
+        _refuse_existing(run_dir)  # again, under the lock: another train may have started it meanwhile
+        run.write_config()
+        run.snapshot()
+        run.checkpoint()  # generation 0: a run that fails in its first generation can still be resumed
+        return run.loop()
+
+
+def _refuse_existing(run_dir: Path) -> None:
     if (run_dir / "config.json").exists():
         raise FileExistsError(f"{run_dir} already holds a run; continue it with `ggp resume {run_dir}` or choose another --out")
-    run = _Run(run_dir, env_id, env_kwargs, cfg, algo_cfg, progress, _selfplay_config(selfplay))
-    run.write_config()
-    run.snapshot()
-    run.checkpoint()  # generation 0: a run that fails in its first generation can still be resumed
-    return run.loop()
 
 
 def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> TrainResult:
@@ -416,19 +492,30 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> T
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise FileNotFoundError(f"run directory not found: {run_dir}")
-    files = RunFiles(run_dir)
-    meta = files.read_config()
     allowed = {"generations", "time_limit", "fitness_threshold"}
     bad = sorted(set(overrides) - allowed)
     if bad:
         raise TypeError(f"resume() can only change {', '.join(sorted(allowed))}; got {', '.join(bad)}")
-    cfg = TrainConfig.from_dict({**_EARLIER_SETTINGS, **meta["train"], **overrides})
-    algo_cfg = algorithm_config(cfg.algorithm, meta["algorithm_config"], None)
-    checkpoint = files.latest_checkpoint()
-    run = _Run(run_dir, meta["env_id"], meta["env_kwargs"], cfg, algo_cfg, progress, _selfplay_config(meta.get("selfplay_config")))
-    if "fitness_threshold" not in overrides:
-        run.threshold = meta.get("fitness_threshold", run.threshold)
-    run.restore(checkpoint)
-    if overrides:
-        run.write_config()
-    return run.loop()
+    with RunLock(run_dir):
+        files = RunFiles(run_dir)
+        meta = files.read_config()
+        where = files.config_path
+        cfg = _from_file(lambda: TrainConfig.from_dict({**_EARLIER_SETTINGS, **meta["train"], **overrides}), where, "train")
+        algo_cfg = _from_file(lambda: algorithm_config(cfg.algorithm, meta["algorithm_config"], None), where, "algorithm_config")
+        selfplay_cfg = _from_file(lambda: _selfplay_config(meta.get("selfplay_config")), where, "selfplay_config")
+        checkpoint = files.latest_checkpoint()
+        run = _Run(files, meta["env_id"], meta["env_kwargs"], cfg, algo_cfg, progress, selfplay_cfg)
+        if "fitness_threshold" not in overrides:
+            run.threshold = meta.get("fitness_threshold", run.threshold)
+        run.restore(checkpoint)
+        if overrides:
+            run.write_config()
+        return run.loop()
+
+
+def _from_file(make, path: Path, field: str):
+    """``make()``, a ValueError in it naming the file and the field it was read from."""
+    try:
+        return make()
+    except ValueError as e:
+        raise ValueError(f"{path}: field {field!r}: {e}") from None

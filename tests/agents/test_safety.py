@@ -1,0 +1,308 @@
+"""Nothing lost, nothing silently wrong (issue 15): each test is a failure it prevents.
+
+One writer per run directory, a run's identity on its files, the log as history, strict and
+validated JSON, signals and exit codes, faults at every stage, imports a user agreed to. Runs are
+a short CartPole (60 steps), 20 candidates, 2 episodes: milliseconds a generation.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ggp_agents import resume, train
+from ggp_agents.training.files import RunFileWarning
+
+TIMING = ("evals_per_s", "steps_per_s", "seconds", "elapsed")
+SHORT_CARTPOLE = {"max_episode_steps": 60}
+FAST = dict(env_kwargs=SHORT_CARTPOLE, pop_size=20, episodes=2, heldout_episodes=3)
+TIMEOUT = 120
+ROOT = Path(__file__).resolve().parents[2]
+TINY = ["--pop-size", "20", "--episodes", "2", "--heldout-episodes", "3", "--quiet", "--env-arg", "max_episode_steps=60"]
+
+
+def read_log(run_dir: Path) -> list[dict]:
+    return [json.loads(line) for line in (run_dir / "log.jsonl").read_text(encoding="utf-8").splitlines()]
+
+
+def untimed(rows) -> str:
+    return json.dumps([{k: v for k, v in row.items() if k not in TIMING} for row in rows])
+
+
+def champion_genome(run_dir: Path):
+    return json.loads((run_dir / "champion.json").read_text(encoding="utf-8"))["genome"]
+
+
+def run(run_dir: Path, generations: int, seed: int = 3, **more):
+    return train("CartPole-v1", "neat", seed=seed, generations=generations, checkpoint_every=2, out=run_dir, **{**FAST, **more})
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    """An uninterrupted 6-generation run, seed 3."""
+    run_dir = tmp_path_factory.mktemp("reference") / "run"
+    run(run_dir, 6)
+    return run_dir
+
+
+def _env() -> dict:
+    env = dict(os.environ)
+    env.update(SDL_VIDEODRIVER="dummy", SDL_AUDIODRIVER="dummy", PYGAME_HIDE_SUPPORT_PROMPT="1")
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), *filter(None, [env.get("PYTHONPATH")])])  # this checkout's ggp, not an installed one
+    return env
+
+
+def ggp(cwd: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "ggp_agents", *args], cwd=cwd, env=_env(), capture_output=True, text=True, timeout=TIMEOUT)
+
+
+def start(cwd: Path, *args: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "ggp_agents", *args], cwd=cwd, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # background shells ignore SIGINT
+    )  # fmt: skip
+
+
+def wait_for_rows(proc: subprocess.Popen, log: Path, n: int) -> None:
+    deadline = time.monotonic() + TIMEOUT
+    while not (log.exists() and len(log.read_text().splitlines()) >= n):
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+        time.sleep(0.02)
+
+
+# ------------------------------------------------------------ one writer per run directory
+def test_a_second_writer_on_a_run_directory_is_refused_naming_the_holders_pid(tmp_path):
+    ggp_run = ["train", "CartPole-v1", "--generations", "2", "--seed", "1", "--out", "run", *TINY]
+    assert ggp(tmp_path, *ggp_run).returncode == 0
+    proc = start(tmp_path, "resume", "run", "--generations", "100000", "--quiet")
+    try:
+        wait_for_rows(proc, tmp_path / "run/log.jsonl", 4)
+        rows_before = len(read_log(tmp_path / "run"))
+        with pytest.raises(OSError, match=rf"in use by another ggp train or resume \(pid {proc.pid} "):
+            resume(tmp_path / "run", generations=rows_before + 2)
+        assert len(read_log(tmp_path / "run")) >= rows_before  # the refused writer deleted nothing
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=TIMEOUT)
+    assert proc.returncode == 130
+    gens = [r["generation"] for r in read_log(tmp_path / "run")]
+    assert gens == list(range(1, len(gens) + 1))  # one writer: no generation logged twice
+
+
+def test_a_lock_left_by_a_killed_writer_is_no_lock(tmp_path):
+    proc = start(tmp_path, "train", "CartPole-v1", "--generations", "100000", "--seed", "1", "--out", "run", *TINY)
+    wait_for_rows(proc, tmp_path / "run/log.jsonl", 3)
+    proc.kill()  # SIGKILL: no handler runs, the lock file stays behind
+    proc.communicate(timeout=TIMEOUT)
+    assert (tmp_path / "run/run.lock").exists()
+    result = resume(tmp_path / "run", generations=4)  # the kernel dropped the flock with the process
+    assert result.generations == 4
+    assert not (tmp_path / "run/run.lock").exists()
+
+
+# ------------------------------------------------------------------------- run identity
+def test_run_id_and_config_hash_are_in_config_every_checkpoint_and_the_champion(tmp_path):
+    run(tmp_path / "run", 2)
+    config = json.loads((tmp_path / "run/config.json").read_text())
+    assert len(config["run_id"]) == 32 and len(config["config_hash"]) == 64
+    for path in (tmp_path / "run/checkpoints").iterdir():
+        data = json.loads(path.read_text())
+        assert (data["format_version"], data["run_id"], data["config_hash"]) == (2, config["run_id"], config["config_hash"])
+    champion = json.loads((tmp_path / "run/champion.json").read_text())
+    assert (champion["run_id"], champion["config_hash"]) == (config["run_id"], config["config_hash"])
+    run(tmp_path / "again", 2)
+    assert json.loads((tmp_path / "again/config.json").read_text())["run_id"] != config["run_id"]  # a new id per run
+    assert json.loads((tmp_path / "again/config.json").read_text())["config_hash"] == config["config_hash"]  # same settings
+
+
+def test_a_foreign_checkpoint_is_not_resumed_and_not_lost(reference, tmp_path):
+    run(tmp_path / "other", 8, seed=5)  # another run of the same env, further on
+    run(tmp_path / "run", 4)
+    foreign = (tmp_path / "other/checkpoints/checkpoint-000008.json").read_text()
+    in_the_way = (tmp_path / "other/checkpoints/checkpoint-000006.json").read_text()
+    (tmp_path / "run/checkpoints/checkpoint-000006.json").write_text(in_the_way)  # where this run's next checkpoint goes
+    (tmp_path / "run/checkpoints/checkpoint-000008.json").write_text(foreign)  # newer than this run's
+    with pytest.warns(RunFileWarning, match="checkpoint-000008.json is not this run's checkpoint"):
+        result = resume(tmp_path / "run", generations=6)
+    assert result.generations == 6 and result.evaluations == 6 * 20
+    assert untimed(read_log(tmp_path / "run")) == untimed(read_log(reference))
+    assert champion_genome(tmp_path / "run") == champion_genome(reference)
+    checkpoints = tmp_path / "run/checkpoints"
+    assert (checkpoints / "checkpoint-000008.json").read_text() == foreign  # neither loaded nor rotated away
+    [aside] = checkpoints.glob("checkpoint-000006.json.replaced-*")  # kept aside, not overwritten
+    assert aside.read_text() == in_the_way
+
+
+def test_stray_checkpoint_names_are_neither_loaded_nor_deleted(reference, tmp_path):
+    run(tmp_path / "run", 4, keep_checkpoints=2)
+    checkpoints = tmp_path / "run/checkpoints"
+    mine = (checkpoints / "checkpoint-000002.json").read_text()
+    for name in ("checkpoint-keep.json", "checkpoint-000010-backup.json", "checkpoint-999999.json.orig"):
+        (checkpoints / name).write_text(mine)
+    resume(tmp_path / "run", generations=6)
+    assert untimed(read_log(tmp_path / "run")) == untimed(read_log(reference))
+    names = sorted(p.name for p in checkpoints.iterdir())
+    assert names == ["checkpoint-000004.json", "checkpoint-000006.json", "checkpoint-000010-backup.json", "checkpoint-999999.json.orig",
+                     "checkpoint-keep.json"]  # fmt: skip
+
+
+def test_a_checkpoint_whose_content_is_another_generation_is_not_loaded(reference, tmp_path):
+    run(tmp_path / "run", 4)
+    checkpoints = tmp_path / "run/checkpoints"
+    (checkpoints / "checkpoint-000090.json").write_text((checkpoints / "checkpoint-000004.json").read_text())  # renamed by hand
+    with pytest.warns(RunFileWarning, match="named for generation 90"):
+        resume(tmp_path / "run", generations=6)
+    assert untimed(read_log(tmp_path / "run")) == untimed(read_log(reference))
+
+
+@pytest.mark.parametrize("damage", ["truncated", "empty", "not json", "wrong structure"])
+def test_a_corrupt_newest_checkpoint_falls_back_to_the_newest_intact_one(reference, tmp_path, damage):
+    run(tmp_path / "run", 4)
+    newest = tmp_path / "run/checkpoints/checkpoint-000004.json"
+    text = newest.read_text()
+    newest.write_text({"truncated": text[: len(text) // 2], "empty": "", "not json": "\x00garbage",
+                       "wrong structure": json.dumps({**json.loads(text), "trainer": [1, 2]})}[damage])  # fmt: skip
+    with pytest.warns(RunFileWarning) as caught:
+        result = resume(tmp_path / "run", generations=6)
+    [message] = [str(w.message) for w in caught if "cannot be read" in str(w.message)]
+    assert "checkpoint-000004.json" in message and "resuming from" in message and "checkpoint-000002.json" in message
+    assert result.generations == 6
+    assert untimed(read_log(tmp_path / "run")) == untimed(read_log(reference))
+    assert champion_genome(tmp_path / "run") == champion_genome(reference)
+    assert list((tmp_path / "run/checkpoints").glob("checkpoint-000004.json.bad-*"))  # kept aside
+
+
+def test_a_run_from_before_run_ids_still_resumes(reference, tmp_path):
+    run(tmp_path / "run", 4)
+    config_path = tmp_path / "run/config.json"
+    config = json.loads(config_path.read_text())
+    del config["run_id"], config["config_hash"]
+    config_path.write_text(json.dumps(config))
+    for path in (tmp_path / "run/checkpoints").iterdir():  # as version 1 wrote them
+        data = json.loads(path.read_text())
+        del data["run_id"], data["config_hash"]
+        path.write_text(json.dumps({**data, "format_version": 1}))
+    resume(tmp_path / "run", generations=6)
+    assert untimed(read_log(tmp_path / "run")) == untimed(read_log(reference))
+    assert sorted(p.name for p in (tmp_path / "run/checkpoints").iterdir()) == [
+        "checkpoint-000002.json", "checkpoint-000004.json", "checkpoint-000006.json"]  # the old ones rotate as the run's own
+
+
+# ----------------------------------------------------------------------- the log is history
+def test_a_bad_line_in_the_middle_of_the_log_is_reported_and_kept_never_a_reason_to_drop_rows(reference, tmp_path):
+    run(tmp_path / "run", 4)
+    log = tmp_path / "run/log.jsonl"
+    lines = log.read_text().splitlines()
+    lines[1] = '{"generation": 2, "best": 12'  # line 2 garbled
+    log.write_text("\n".join(lines) + "\n")
+    original = log.read_text()
+    with pytest.warns(RunFileWarning, match=r"log.jsonl: line\(s\) 2 are not log rows"):
+        resume(tmp_path / "run", generations=6)
+    ref = read_log(reference)
+    assert untimed(read_log(tmp_path / "run")) == untimed(ref[:1] + ref[2:])  # every intact row, in place
+    [aside] = (tmp_path / "run").glob("log.jsonl.bad-*")
+    assert aside.read_text() == original
+
+
+# ------------------------------------------------------------------- strict, validated JSON
+def _strict_loads(text: str):
+    def refuse(token):
+        raise ValueError(f"not JSON: {token}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_every_file_a_run_writes_is_strict_json(tmp_path):
+    # no held-out episodes: the held-out mean and std are NaN; the first generation's last_best -inf
+    run(tmp_path / "run", 2, heldout_episodes=0)
+    files = [tmp_path / "run" / name for name in ("config.json", "champion.json", "summary.json")]
+    files += list((tmp_path / "run/checkpoints").iterdir())
+    for path in files:
+        _strict_loads(path.read_text())
+    for line in (tmp_path / "run/log.jsonl").read_text().splitlines():
+        _strict_loads(line)
+    summary = _strict_loads((tmp_path / "run/summary.json").read_text())
+    assert summary["heldout_mean"] == "NaN"  # the documented encoding, read back as a float
+    from ggp_agents import load_champion
+
+    champion = load_champion(tmp_path / "run")
+    assert champion.data["heldout"]["mean"] != champion.data["heldout"]["mean"]  # NaN again
+
+
+@pytest.mark.parametrize(
+    ("file", "edit", "fragment"),
+    [
+        ("config.json", lambda d: {**d, "train": [1, 2]}, "config.json: field 'train' must be object, found list"),
+        ("config.json", lambda d: {**d, "env_kwargs": "max_episode_steps=60"}, "config.json: field 'env_kwargs' must be object"),
+        ("config.json", lambda d: {**d, "train": {**d["train"], "episodes": "two"}}, "config.json: field 'train': invalid TrainConfig.episodes"),
+        ("config.json", lambda d: {k: v for k, v in d.items() if k != "env_id"}, "config.json: field 'env_id' is missing"),
+        ("checkpoint", lambda d: {**d, "trainer": {**d["trainer"], "evaluations": None}}, "field 'trainer.evaluations' must be integer"),
+        ("checkpoint", lambda d: {**d, "strategy": {"population": 7}}, "field 'strategy' is not a neat state"),
+        ("checkpoint", lambda d: {**d, "generation": "4"}, "field 'generation' must be integer"),
+    ],
+)
+def test_wrong_structure_json_is_an_error_naming_the_file_and_the_field(tmp_path, file, edit, fragment):
+    run(tmp_path / "run", 4, keep_checkpoints=1)
+    path = tmp_path / "run" / "config.json" if file == "config.json" else tmp_path / "run/checkpoints/checkpoint-000004.json"
+    path.write_text(json.dumps(edit(json.loads(path.read_text()))))
+    with warnings_ignored(), pytest.raises((ValueError, FileNotFoundError)) as error:
+        resume(tmp_path / "run", generations=6)
+    assert fragment in str(error.value)
+    assert path.name in str(error.value)
+
+
+def warnings_ignored():
+    import warnings
+
+    context = warnings.catch_warnings()
+    context.__enter__()
+    warnings.simplefilter("ignore")
+
+    class _Exit:
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            context.__exit__(*exc)
+
+    return _Exit()
+
+
+@pytest.mark.parametrize("file", ["config.json", "champion.json", "checkpoints/checkpoint-000002.json"])
+def test_deeply_nested_json_is_a_clear_error(tmp_path, file):
+    run(tmp_path / "run", 2, keep_checkpoints=1)
+    (tmp_path / "run" / file).write_text("[" * 100_000 + "]" * 100_000)
+    from ggp_agents import load_champion
+
+    with warnings_ignored(), pytest.raises((ValueError, FileNotFoundError), match="nested too deeply"):
+        load_champion(tmp_path / "run") if file == "champion.json" else resume(tmp_path / "run", generations=3)
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), "NaN", "-Infinity"])
+def test_a_champion_with_non_finite_weights_is_refused(tmp_path, value):
+    from ggp_agents import load_champion
+
+    run(tmp_path / "run", 1)
+    path = tmp_path / "run/champion.json"
+    data = json.loads(path.read_text())
+    data["network"]["biases"][-1][0] = value
+    path.write_text(json.dumps(data))
+    with pytest.raises(ValueError, match=r"champion.json: field 'network.biases\[\d+\]' holds NaN or infinite values"):
+        load_champion(path)
+
+
+def test_a_champion_field_of_the_wrong_type_names_the_field(tmp_path):
+    from ggp_agents import load_champion
+
+    run(tmp_path / "run", 1)
+    path = tmp_path / "run/champion.json"
+    path.write_text(json.dumps({**json.loads(path.read_text()), "env_kwargs": [60]}))
+    with pytest.raises(ValueError, match="champion.json: field 'env_kwargs' must be an object, found list"):
+        load_champion(path)
