@@ -21,7 +21,8 @@ mean of a run without held-out episodes, is the string ``"NaN"``; see
 before. A file that is missing, truncated, not JSON, nested too deeply, of another format or
 version, with a field of the wrong type, with weights that are not finite numbers, or whose env's
 spaces differ from the ones it was trained on is refused with an error that says which file and
-which field.
+which field. An env id ``"module:Id"`` whose module the user has not allowed is refused too
+(:mod:`ggp_agents.allowed_imports`).
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from ggp_agents import __version__
+from ggp_agents.allowed_imports import check_env_id
 from ggp_agents.config import atomic_write_text, read_json_object, strict_dumps
 from ggp_agents.envs import make_env
 from ggp_agents.evaluation.serial import evaluate_candidate
@@ -134,6 +136,7 @@ def load_champion(path: str | os.PathLike) -> Champion:
         value = data.get(name)
         if name in data and (not isinstance(value, types) or isinstance(value, bool)):
             raise ValueError(f"{path}: field {name!r} must be {what}, found {type(value).__name__} {value!r:.80}")
+    check_env_id(data["env_id"], path)  # a "module:Id" from a file imports only what the user allowed
     try:
         network = Network.from_dict(data["network"])
     except ValueError as e:

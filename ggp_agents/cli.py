@@ -8,10 +8,16 @@
     ggp eval CHAMPION [--episodes N]       fitness of a saved champion on seeds S, S+1, ...
     ggp play CHAMPION [--episodes N]       watch a champion play in a window
 
-Exit codes: 0 done; 1 the work failed (a corrupt or foreign file, an env that cannot be made,
-an evaluation that failed); 2 the command line is wrong (an unknown option, env id or choice, a
-value out of range, a malformed ``--env-arg``); 130 interrupted by Ctrl-C. An expected error is
-one line on stderr, ``ggp: error: <message>``, never a traceback.
+Exit codes, the same for every subcommand: 0 done; 1 the work failed (a corrupt or foreign file,
+an env that cannot be made, an evaluation that failed, a run directory in use); 2 the command
+line is wrong (an unknown option, env id or choice, a value out of range, a malformed
+``--env-arg``); 130 interrupted by Ctrl-C (SIGINT); 143 stopped by SIGTERM, which is handled as
+Ctrl-C is (train and resume write a checkpoint first). An expected error is one line on stderr,
+``ggp: error: <message>``, never a traceback; a run file passed over or kept aside is one line
+``ggp: warning: <message>``.
+
+``--allow-import MODULE`` (resume, eval, play, record, report; or ``GGP_ALLOW_IMPORT``) lets an
+env id ``"MODULE:Id"`` read from a file import its module (:mod:`ggp_agents.allowed_imports`).
 
 Help texts and defaults of the training options come from :class:`ggp_agents.TrainConfig`'s field
 docs, so the command line and the Python API cannot drift apart.
@@ -25,6 +31,7 @@ import json
 import math
 import os
 import re
+import signal
 import sys
 import time
 import warnings
@@ -43,6 +50,14 @@ class UsageError(Exception):
 
 class CommandError(Exception):
     """The work failed for a reason the message explains (exit code 1)."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Ctrl-C's KeyboardInterrupt would be, so it is handled the same way (exit code 143)."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated
 
 
 # ---------------------------------------------------------------------------- helpers
@@ -352,6 +367,7 @@ def _play_episodes(args, render_mode: str | None) -> tuple[list[float], list[lis
     champion's training ``fitness_key``: the same figure training and ``Champion.evaluate`` use.
     """
     from ggp_agents import load_champion
+    from ggp_agents.evaluation.core import EvaluationError, FitnessKeyError
     from ggp_agents.evaluation.serial import run_episode
 
     if args.episodes < 1:
@@ -370,7 +386,18 @@ def _play_episodes(args, render_mode: str | None) -> tuple[list[float], list[lis
     try:
         for i in range(args.episodes):
             seed = args.seed + i
-            fitness, steps = run_episode(env, adapter, champion.network, seed, fitness_key)
+            try:
+                fitness, steps = run_episode(env, adapter, champion.network, seed, fitness_key)
+            except (FitnessKeyError, KeyboardInterrupt):
+                raise
+            except Exception as first:  # as training does: once more on a fresh env, then report
+                env, adapter = _fresh_env(champion, env, render_mode)
+                try:
+                    fitness, steps = run_episode(env, adapter, champion.network, seed, fitness_key)
+                except Exception as e:
+                    raise EvaluationError(f"episode {i + 1} (seed {seed}) on {champion.env_id} failed twice: {e!r} (first: {first!r})") from e
+                print(f"ggp: warning: episode {i + 1} (seed {seed}) raised {first!r}; played again on a fresh env (1 retry)",
+                      file=sys.stderr)
             fitnesses.append(fitness)
             score = env.last_info.get("score")
             rows.append([str(i + 1), str(seed), _num(fitness), _num(env.episode_return), str(steps), "" if score is None else _num(score)])
@@ -386,6 +413,16 @@ def _play_episodes(args, render_mode: str | None) -> tuple[list[float], list[lis
         drop.add(5)  # the env reports no score
     keep = [c for c in range(len(header)) if c not in drop]
     return fitnesses, [[r[c] for c in keep] for r in rows], [header[c] for c in keep]
+
+
+def _fresh_env(champion, env, render_mode):
+    """A new env and adapter for ``champion`` after ``env`` failed (closed if it can be)."""
+    try:
+        env.close()
+    except Exception:  # a broken env may not close; the error to report is the first one
+        pass
+    env, adapter = champion.make_env(render_mode=render_mode)
+    return _EpisodeRecorder(env), adapter
 
 
 def _print_mean(fitnesses: list[float], seed: int) -> None:
@@ -415,6 +452,31 @@ def cmd_play(args) -> int:
         ) from None
     _print_mean(fitnesses, args.seed)
     return 0
+
+
+def cmd_record(args) -> int:
+    """``ggp record``: its numbers checked as usage errors (exit 2), as eval's are, then the recording."""
+    from ggp_agents.reports.record import check_format, run_record
+
+    if args.episodes < 1:
+        raise UsageError(f"argument --episodes: expected at least 1, got {args.episodes}")
+    if args.seed < 0:
+        raise UsageError(f"argument --seed: expected a seed >= 0, got {args.seed}")
+    if args.max_steps is not None and args.max_steps < 0:
+        raise UsageError(f"argument --max-steps: expected 0 (no limit) or more, got {args.max_steps}")
+    if args.fps is not None and not (math.isfinite(args.fps) and args.fps > 0):
+        raise UsageError(f"argument --fps: expected a positive number, got {args.fps}")
+    if args.out is not None:
+        try:
+            check_format(args.out)
+        except ValueError as e:
+            raise UsageError(f"argument --out: {e}") from None
+    run_record(args)
+    return 0
+
+
+#: The subcommands that read an env id from a file, so take --allow-import.
+_READ_ENV_IDS = ("resume", "eval", "play", "record", "report")
 
 
 # ------------------------------------------------------------------------------ main
@@ -491,14 +553,14 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--seed", type=int, metavar="S", default=0, help="reset seed of the first episode (default: %(default)s)")
         p.set_defaults(func=func)
 
-    from ggp_agents.reports.record import add_record_arguments, run_record
+    from ggp_agents.reports.record import add_record_arguments
     from ggp_agents.reports.report import add_report_arguments, run_report
 
     p = sub.add_parser("record", help="record a champion playing to MP4 or GIF, headless",
                        description="Play CHAMPION in rgb_array mode with no display and write an MP4 or a GIF with the "
                        "score and episode number on every frame (needs the report extra: pip install 'ggp[report]').")
     add_record_arguments(p)
-    p.set_defaults(func=lambda args: run_record(args) and 0)
+    p.set_defaults(func=cmd_record)
 
     p = sub.add_parser("report", help="write report.html and report.md for a run directory",
                        description="Write a self-contained report.html and a report.md into RUN_DIR: summary table, "
@@ -507,6 +569,12 @@ def build_parser() -> argparse.ArgumentParser:
     add_report_arguments(p)
     p.set_defaults(func=lambda args: run_report(args) and 0)
 
+    for name in _READ_ENV_IDS:
+        sub.choices[name].add_argument(
+            "--allow-import", action="append", metavar="MODULE", default=[],
+            help="let an env id MODULE:ID read from a file import MODULE (repeatable; also the GGP_ALLOW_IMPORT "
+            "environment variable, comma-separated); without it such an id is refused",
+        )
     return parser
 
 
@@ -522,13 +590,20 @@ def _expected_errors() -> tuple[type[BaseException], ...]:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the ``ggp`` command line; returns the exit code."""
+    from ggp_agents.allowed_imports import allow_imports
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    allow_imports(getattr(args, "allow_import", None))
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    show = warnings.showwarning
+    warnings.showwarning = _warning_printer(show)
     try:
         return args.func(args)
-    except KeyboardInterrupt:
-        print("ggp: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as e:
+        terminated = isinstance(e, Terminated)
+        print("ggp: terminated (SIGTERM)" if terminated else "ggp: interrupted", file=sys.stderr)
+        return 143 if terminated else 130
     except BrokenPipeError:  # `ggp eval ... | head`: stop quietly, as other tools do
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
@@ -538,6 +613,23 @@ def main(argv: list[str] | None = None) -> int:
     except _expected_errors() as e:
         print(f"ggp: error: {e}", file=sys.stderr)
         return 1
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        warnings.showwarning = show
+
+
+def _warning_printer(fallback):
+    """A ``warnings.showwarning`` that prints ggp's warnings about run files as one line,
+    ``ggp: warning: ...``, and hands others to ``fallback``."""
+    from ggp_agents.training.files import RunFileWarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, RunFileWarning):
+            print(f"ggp: warning: {message}", file=sys.stderr)
+        else:
+            fallback(message, category, filename, lineno, file, line)
+
+    return show
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from ggp_agents.allowed_imports import check_env_id
 from ggp_agents.champion import save_champion
 from ggp_agents.config import atomic_write_text, strict_dumps
 from ggp_agents.envs import TWO_PLAYER, agent_spaces, resolve
@@ -500,6 +501,7 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> T
         files = RunFiles(run_dir)
         meta = files.read_config()
         where = files.config_path
+        check_env_id(meta["env_id"], where)  # a "module:Id" from a file imports only what the user allowed
         cfg = _from_file(lambda: TrainConfig.from_dict({**_EARLIER_SETTINGS, **meta["train"], **overrides}), where, "train")
         algo_cfg = _from_file(lambda: algorithm_config(cfg.algorithm, meta["algorithm_config"], None), where, "algorithm_config")
         selfplay_cfg = _from_file(lambda: _selfplay_config(meta.get("selfplay_config")), where, "selfplay_config")

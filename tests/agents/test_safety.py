@@ -306,3 +306,191 @@ def test_a_champion_field_of_the_wrong_type_names_the_field(tmp_path):
     path.write_text(json.dumps({**json.loads(path.read_text()), "env_kwargs": [60]}))
     with pytest.raises(ValueError, match="champion.json: field 'env_kwargs' must be an object, found list"):
         load_champion(path)
+
+
+# ------------------------------------------------------------------------ faults at every stage
+class _Signal(__import__("gymnasium").Env):
+    """Five steps of a constant observation; the reward is ``reward`` (NaN for a broken env). Reset
+    seeds in ``FAIL`` make the first step raise, once per seed (``ALWAYS``: every time)."""
+
+    FAIL: set = set()
+    ALWAYS = False
+
+    def __init__(self, reward: float = 1.0):
+        import numpy as np
+        from gymnasium import spaces
+
+        self.observation_space = spaces.Box(0.0, 1.0, (1,), dtype=np.float64)
+        self.action_space = spaces.Discrete(2)
+        self.reward = reward
+
+    def reset(self, *, seed=None, options=None):
+        import numpy as np
+
+        super().reset(seed=seed)
+        self.t, self.seed_ = 0, seed
+        return np.full(1, 0.5), {}
+
+    def step(self, action):
+        import numpy as np
+
+        if self.seed_ in self.FAIL:
+            if not self.ALWAYS:
+                self.FAIL.discard(self.seed_)
+            raise RuntimeError(f"flaky env: seed {self.seed_}")
+        self.t += 1
+        return np.full(1, 0.5), self.reward * (int(action) + 1), False, self.t >= 5, {}
+
+
+SIGNAL_ID = "ggptest/Signal-v0"
+if SIGNAL_ID not in __import__("gymnasium").registry:
+    __import__("gymnasium").register(SIGNAL_ID, entry_point=_Signal)
+
+
+def test_nan_rewards_are_an_error_naming_the_env_not_a_crash(tmp_path):
+    from ggp_agents.evaluation import EvaluationError
+
+    with pytest.raises(EvaluationError, match=rf"every candidate's fitness on {SIGNAL_ID} in generation 1 is NaN"):
+        train(SIGNAL_ID, "neat", env_kwargs={"reward": float("nan")}, pop_size=10, generations=3, episodes=1, out=tmp_path / "run")
+
+
+def test_some_nan_fitnesses_count_as_the_worst(tmp_path, monkeypatch):
+    from ggp_agents.evaluation import serial
+
+    real = serial.SerialBackend.evaluate
+
+    def evaluate(self, networks, seeds, start=0):
+        result = real(self, networks, seeds, start)
+        if len(networks) == 10:
+            result.fitnesses[::2] = float("nan")  # half of every generation
+        return result
+
+    monkeypatch.setattr(serial.SerialBackend, "evaluate", evaluate)
+    result = train(SIGNAL_ID, "neat", pop_size=10, generations=3, episodes=1, heldout_episodes=2, out=tmp_path / "run")
+    assert result.fitness == result.fitness  # a finite champion
+
+
+@pytest.fixture
+def failing_heldout(monkeypatch):
+    """``failing_heldout(always)``: the first held-out seed's first step raises (once, or always)."""
+    from ggp_agents.training import heldout_seeds
+
+    def arm(always: bool) -> None:
+        monkeypatch.setattr(_Signal, "FAIL", {heldout_seeds(0, 2)[0]})
+        monkeypatch.setattr(_Signal, "ALWAYS", always)
+
+    return arm
+
+
+def test_a_flaky_env_at_the_held_out_run_is_retried_and_counted(tmp_path, failing_heldout):
+    failing_heldout(always=False)
+    result = train(SIGNAL_ID, "neat", pop_size=10, generations=2, episodes=1, heldout_episodes=2, out=tmp_path / "run")
+    assert result.heldout_retries == 1 and result.heldout_mean == result.heldout_mean
+    champion = json.loads((tmp_path / "run/champion.json").read_text())
+    assert champion["heldout"]["retries"] == 1 and champion["heldout"]["mean"] == result.heldout_mean
+    assert json.loads((tmp_path / "run/summary.json").read_text())["heldout_retries"] == 1
+
+
+def test_the_champion_is_saved_before_the_held_out_run(tmp_path, failing_heldout):
+    from ggp_agents import load_champion
+    from ggp_agents.evaluation import EvaluationError
+
+    failing_heldout(always=True)
+    with pytest.raises(EvaluationError, match=r"held-out episode on ggptest/Signal-v0 \(seed \d+\) failed twice"):
+        train(SIGNAL_ID, "neat", pop_size=10, generations=2, episodes=1, heldout_episodes=2, out=tmp_path / "run")
+    champion = load_champion(tmp_path / "run")
+    assert champion.data["generation"] == 2 and champion.data["heldout"]["mean"] is None
+
+
+# -------------------------------------------------------------------- signals and exit codes
+def test_sigterm_writes_a_checkpoint_and_exits_143_and_the_run_resumes(tmp_path):
+    proc = start(tmp_path, "train", "CartPole-v1", "--generations", "100000", "--seed", "1", "--out", "run", *TINY)
+    wait_for_rows(proc, tmp_path / "run/log.jsonl", 3)
+    proc.send_signal(signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=TIMEOUT)
+    assert proc.returncode == 143, stderr
+    assert "Traceback" not in stderr and "ggp resume run" in stdout and "terminated" in stderr
+    checkpoints = sorted((tmp_path / "run/checkpoints").glob("checkpoint-*.json"))
+    done = int(checkpoints[-1].stem.split("-")[1])
+    assert done >= 2  # the last complete generation, not only the checkpoint_every ones
+    assert len(read_log(tmp_path / "run")) >= done
+    result = ggp(tmp_path, "resume", "run", "--generations", str(done + 1), "--quiet")
+    assert result.returncode == 0, result.stderr
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory) -> Path:
+    """A finished 1-generation run (copy it before changing it)."""
+    cwd = tmp_path_factory.mktemp("tiny")
+    run(cwd / "run", 1, heldout_episodes=1)
+    return cwd
+
+
+@pytest.mark.parametrize(
+    "args",
+    [["eval", "run", "--episodes", "0"], ["record", "run", "--episodes", "0"], ["eval", "run", "--seed", "-1"],
+     ["record", "run", "--seed", "-1"], ["record", "run", "--out", "x.avi"], ["play", "run", "--episodes", "0"]],
+)
+def test_the_same_mistake_is_the_same_exit_code_in_every_subcommand(tiny_run, args):
+    proc = ggp(tiny_run, *args)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr and proc.stderr.strip().splitlines()[-1].startswith("ggp: error: argument --")
+
+
+def test_a_run_file_warning_is_one_line_on_the_command_line(tmp_path):
+    run(tmp_path / "run", 4)
+    (tmp_path / "run/checkpoints/checkpoint-000004.json").write_text("")
+    proc = ggp(tmp_path, "resume", "run", "--generations", "5", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    [line] = [x for x in proc.stderr.splitlines() if "cannot be read" in x]
+    assert line.startswith("ggp: warning: the newest checkpoint") and "resuming from" in line
+    assert "RunFileWarning" not in proc.stderr
+
+
+def test_a_busy_run_directory_is_exit_code_1_on_the_command_line(tmp_path):
+    from ggp_agents.training.lock import RunLock
+
+    run(tmp_path / "run", 2)
+    with RunLock(tmp_path / "run"):
+        proc = ggp(tmp_path, "resume", "run", "--generations", "3", "--quiet")
+    assert proc.returncode == 1 and f"(pid {os.getpid()} " in proc.stderr and "Traceback" not in proc.stderr
+
+
+# ----------------------------------------------------------------- imports a user agreed to
+PLUGIN = '''
+import os, gymnasium as gym
+open(os.path.join(os.path.dirname(__file__), f"imported-by-{os.getpid()}"), "w").close()
+if "ggptest/Plugin-v0" not in gym.registry:
+    gym.register("ggptest/Plugin-v0", entry_point="gymnasium.envs.classic_control.cartpole:CartPoleEnv", max_episode_steps=60)
+'''
+
+
+def test_an_env_id_from_a_file_imports_only_a_module_the_user_allowed(tmp_path, monkeypatch):
+    (tmp_path / "ggptest_plugin_mod.py").write_text(PLUGIN)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "ggptest_plugin_mod", raising=False)
+    train("ggptest_plugin_mod:ggptest/Plugin-v0", "neat", pop_size=10, generations=2, episodes=1, heldout_episodes=1,
+          checkpoint_every=1, out=tmp_path / "run")  # typed by the user: imported  # fmt: skip
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))  # the module sits beside the run, importable
+    for args in (["eval", "run", "--episodes", "1"], ["resume", "run", "--generations", "3", "--quiet"], ["record", "run", "--out", "x.gif"]):
+        proc = ggp(tmp_path, *args)
+        assert proc.returncode == 1, proc.stderr
+        assert "--allow-import ggptest_plugin_mod" in proc.stderr and "Traceback" not in proc.stderr
+    imported = [p.name for p in tmp_path.glob("imported-by-*")]
+    assert imported == [f"imported-by-{os.getpid()}"]  # only by the training above, never by a refused command
+    assert ggp(tmp_path, "eval", "run", "--episodes", "1", "--allow-import", "ggptest_plugin_mod").returncode == 0
+    monkeypatch.setenv("GGP_ALLOW_IMPORT", "other,ggptest_plugin_mod")
+    proc = ggp(tmp_path, "resume", "run", "--generations", "3", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_an_env_id_naming_a_module_in_a_champion_is_refused_in_python_too(tmp_path):
+    from ggp_agents import load_champion
+    from ggp_agents.allowed_imports import ImportRefused
+
+    run(tmp_path / "run", 1, heldout_episodes=0)
+    path = tmp_path / "run/champion.json"
+    path.write_text(json.dumps({**json.loads(path.read_text()), "env_id": "this:CartPole-v1"}))
+    with pytest.raises(ImportRefused, match="--allow-import this"):
+        load_champion(path)
+    assert "this" not in sys.modules
