@@ -61,6 +61,8 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
 
 def _encode_nonfinite(value):
     """``value`` with every non-finite float (numpy's too) as its :data:`NONFINITE` string."""
+    if type(value).__module__ == "numpy":  # a numpy scalar or array (env_kwargs from numpy code): its Python value
+        value = value.tolist() if hasattr(value, "tolist") else value
     if isinstance(value, float):
         if value != value:
             return "NaN"

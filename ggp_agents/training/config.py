@@ -50,6 +50,12 @@ class TrainConfig(Config):
     checkpoint_every: int = option(10, "generations between checkpoints", low=1)
     keep_checkpoints: int = option(3, "checkpoints kept on disk (older ones are deleted)", low=1)
 
+    def __post_init__(self):
+        super().__post_init__()
+        if self.fitness_threshold is not None and self.fitness_threshold != self.fitness_threshold:
+            raise ValueError("invalid TrainConfig.fitness_threshold=nan: expected a number (no fitness reaches NaN, so the run "
+                             "would never stop on it; leave it unset for the env's reward_threshold)")
+
 
 def algorithm_config(algorithm: str, config=None, pop_size: int | None = None):
     """The algorithm's validated config from a config object, a dict of fields or a .toml/.json path."""

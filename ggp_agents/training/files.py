@@ -58,8 +58,9 @@ FORMAT_VERSION = 1
 #: Checkpoints: 2 added the run id, the config hash and strict JSON; 1 is still read.
 CHECKPOINT_VERSION = 2
 CHECKPOINT_VERSIONS = (1, 2)
-#: The settings resume may change, left out of the config hash.
-STOP_SETTINGS = ("generations", "time_limit", "fitness_threshold")
+#: The settings resume may change, and where candidates are evaluated (every backend gives the same
+#: result): left out of the config hash.
+NOT_HASHED = ("generations", "time_limit", "fitness_threshold", "backend", "workers", "address")
 
 _CHECKPOINT_NAME = re.compile(r"checkpoint-(\d{6})\.json")
 _HEAD_RUN_ID = re.compile(r'"run_id": (null|"([^"\\]*)")')
@@ -81,8 +82,9 @@ def _stamp() -> str:
 
 def config_hash(config: dict) -> str:
     """SHA-256 of what decides a run's course in ``config``: the env, its arguments and spaces, the
-    training settings but the stop settings (:data:`STOP_SETTINGS`), the algorithm and self-play configs."""
-    train = {k: v for k, v in config["train"].items() if k not in STOP_SETTINGS}
+    training settings but the stop settings and the backend (:data:`NOT_HASHED`), the algorithm and
+    self-play configs. Two runs with the same hash and seed give the same result."""
+    train = {k: v for k, v in config["train"].items() if k not in NOT_HASHED}
     keyed = {k: config.get(k) for k in ("env_id", "env_kwargs", "algorithm_config", "selfplay_config", "spaces")}
     return hashlib.sha256(strict_dumps({**keyed, "train": train}, sort_keys=True).encode()).hexdigest()
 

@@ -23,6 +23,7 @@ loses only that generation's work.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import os
 import re
@@ -36,7 +37,7 @@ import numpy as np
 
 from ggp_agents.allowed_imports import check_env_id
 from ggp_agents.champion import save_champion
-from ggp_agents.config import atomic_write_text, strict_dumps
+from ggp_agents.config import atomic_write_text, decode_nonfinite, strict_dumps
 from ggp_agents.envs import TWO_PLAYER, agent_spaces, resolve
 from ggp_agents.evaluation.backends import make_backend
 from ggp_agents.evaluation.core import EnvTask, EvaluationError, FitnessKeyError
@@ -466,7 +467,7 @@ def train(
         raise TypeError(f"train() got unknown setting(s) {', '.join(unknown)}; known: {known}")
     cfg = TrainConfig.from_dict({**settings, "algorithm": algorithm})
     algo_cfg = algorithm_config(cfg.algorithm, config, pop_size)
-    env_kwargs = dict(env_kwargs or {})
+    env_kwargs = _as_written(dict(env_kwargs or {}))
     run_dir = Path(out) if out is not None else _default_run_dir(env_id, cfg.algorithm, cfg.seed)
     _refuse_existing(run_dir)
     run = _Run(RunFiles(run_dir, uuid.uuid4().hex), env_id, env_kwargs, cfg, algo_cfg, progress, _selfplay_config(selfplay))
@@ -476,6 +477,15 @@ def train(
         run.snapshot()
         run.checkpoint()  # generation 0: a run that fails in its first generation can still be resumed
         return run.loop()
+
+
+def _as_written(env_kwargs: dict) -> dict:
+    """``env_kwargs`` as config.json holds them (numpy numbers as Python's), so that the run and a
+    resume of it use the same values; arguments that are not JSON data are a ValueError."""
+    try:
+        return decode_nonfinite(json.loads(strict_dumps(env_kwargs)))
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"env_kwargs must be JSON data (numbers, strings, booleans, lists, objects) to be saved with the run: {e}") from None
 
 
 def _refuse_existing(run_dir: Path) -> None:

@@ -166,7 +166,8 @@ def test_train_on_backend_writes_the_serial_log_and_champion(request, tmp_path, 
     assert len(rows) == 3
     assert rows == serial_rows
     assert champion["network"] == serial_champion["network"]
-    assert champion == serial_champion
+    assert champion.pop("run_id") != serial_champion["run_id"]  # two runs, two ids; the rest is the same
+    assert champion == {k: v for k, v in serial_champion.items() if k != "run_id"}
 
 
 # ------------------------------------------------------------------ failures

@@ -287,6 +287,7 @@ def test_training_on_the_batched_backend_writes_the_serial_log_and_champion(tmp_
     batched_log, batched_champion = _run(tmp_path, "batched")
     assert len(json.loads(batched_log)) == 3
     assert batched_log == serial_log
+    assert batched_champion.pop("run_id") != serial_champion.pop("run_id")  # two runs, two ids; the rest is the same
     assert batched_champion == serial_champion
 
 

@@ -494,3 +494,18 @@ def test_an_env_id_naming_a_module_in_a_champion_is_refused_in_python_too(tmp_pa
     with pytest.raises(ImportRefused, match="--allow-import this"):
         load_champion(path)
     assert "this" not in sys.modules
+
+
+def test_a_nan_threshold_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="fitness_threshold=nan"):
+        run(tmp_path / "run", 1, fitness_threshold=float("nan"))
+    proc = ggp(tmp_path, "train", "CartPole-v1", "--threshold", "nan", "--out", "run", *TINY)
+    assert proc.returncode == 2 and "--threshold: invalid TrainConfig.fitness_threshold=nan" in proc.stderr
+
+
+def test_numpy_values_in_env_kwargs_are_written_as_json_numbers(tmp_path):
+    import numpy as np
+
+    train(SIGNAL_ID, "neat", env_kwargs={"reward": np.float32(0.5)}, pop_size=10, generations=1, episodes=1, heldout_episodes=1,
+          out=tmp_path / "run")  # fmt: skip
+    assert json.loads((tmp_path / "run/config.json").read_text())["env_kwargs"] == {"reward": 0.5}
