@@ -595,7 +595,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     allow_imports(getattr(args, "allow_import", None))
-    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # main() called from another thread: signals stay as they are
+        previous = None
     show = warnings.showwarning
     warnings.showwarning = _warning_printer(show)
     try:
@@ -614,7 +617,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"ggp: error: {e}", file=sys.stderr)
         return 1
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
         warnings.showwarning = show
 
 

@@ -6,7 +6,8 @@ The lock is ``fcntl.flock`` on ``RUN_DIR/run.lock`` (POSIX), taken without waiti
 flock when its process dies, however it dies (SIGKILL included), so a ``run.lock`` left behind
 is not a lock: the next writer takes it and overwrites the pid. The file is removed on release.
 
-Where ``fcntl`` is missing (Windows) the run goes on unlocked.
+Where ``fcntl`` is missing (Windows) or the file system has no locks, the run goes on unlocked
+(the latter with a warning).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import json
 import os
 import socket
 import time
+import warnings
 from pathlib import Path
 
 try:
@@ -62,6 +64,11 @@ class RunLock:
                     f"{self.run_dir} is in use by another ggp train or resume ({self.holder()}); "
                     "wait for it to finish or stop it, or choose another --out"
                 ) from None
+            except OSError as e:  # a file system without locks (some network mounts): go on, unlocked
+                os.close(fd)
+                warnings.warn(f"cannot lock {self.path} ({e}); going on without a lock: run one writer at a time here",
+                              RuntimeWarning, stacklevel=2)
+                return self
             except BaseException:
                 os.close(fd)
                 raise

@@ -18,6 +18,14 @@ A backend may keep state of its own, such as self-play's hall of fame: the loop 
 ``state_dict()`` in every checkpoint and gives it back through ``load_state_dict`` on resume.
 A checkpoint holds the state after the last complete generation, so Ctrl-C in the middle of one
 loses only that generation's work.
+
+:func:`train` and :func:`resume` hold the run directory's lock while they write
+(:mod:`~ggp_agents.training.lock`: one writer per directory); ``train`` gives the run its id, and
+``resume`` loads only that run's checkpoints (:mod:`~ggp_agents.training.files`). The champion is
+saved before the held-out episodes, which retry a failing episode once on a fresh env as training
+does. A candidate whose fitness is NaN counts as the worst (the strategies' rule); a generation
+whose every fitness is NaN or infinite is an :class:`~ggp_agents.evaluation.EvaluationError`
+naming the env and the generation.
 """
 
 from __future__ import annotations
@@ -499,6 +507,12 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> T
     ``overrides`` may change the stop settings (``generations``, ``time_limit``,
     ``fitness_threshold``) to extend a finished run. A run whose config.json predates
     ``validation_top`` and ``confirmation_episodes`` goes on by the rules it started with (both 0).
+
+    The run directory is locked while it runs (another writer is a
+    :class:`~ggp_agents.training.lock.RunInUseError`); only this run's checkpoints are loaded, a
+    corrupt newest one is passed over for the newest intact one, and a bad log line is kept aside,
+    each with a :class:`~ggp_agents.training.files.RunFileWarning`. An env id ``"module:Id"`` in
+    config.json is refused unless the module is allowed (:mod:`ggp_agents.allowed_imports`).
     """
     run_dir = Path(run_dir)
     if not run_dir.is_dir():

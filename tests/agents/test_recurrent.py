@@ -77,7 +77,7 @@ def test_the_state_resets_at_each_episode_start(tmp_path):
     save_champion(path, algorithm="neat", env_id="ggp/FlappyBird-v0", env_kwargs={}, adapter=adapter, network=net, genome=None,
                   fitness=0.0, heldout={}, seed=0, generation=0)
     champion = load_champion(path)
-    assert champion.data["format_version"] == 2 and "recurrent" in champion.data["network"]
+    assert champion.data["format_version"] >= 2 and "recurrent" in champion.data["network"]
     assert [np.array_equal(a, b) for a, b in zip(champion.network.recurrent, net.recurrent)] == [True] * len(net.recurrent)
     assert champion.evaluate(episodes=1, seed=3, fitness_key=None) == [first[0]]
     env.close()
@@ -123,7 +123,7 @@ def test_recurrent_runs_train_resume_and_write_champions_every_tool_reads(tmp_pa
     cfg = {"network": "recurrent", "pop_size": 20, "add_connection_rate": 0.6}
     result = train("ggp/pong_v0", "neat", config=cfg, generations=3, episodes=1, heldout_episodes=2, out=tmp_path / "pong")
     champion = load_champion(tmp_path / "pong")
-    assert champion.data["format_version"] == 2
+    assert champion.data["format_version"] >= 2  # 2 added recurrent networks
     assert champion.evaluate(episodes=2, seed=7) == champion.evaluate(episodes=2, seed=7)
     assert result.generations == 3
     graph = genome_graph(Genome.from_data(champion.data["genome"]), champion.network.n_inputs, champion.network.n_outputs)
