@@ -31,14 +31,19 @@ A level is pinned by making ``ggp/PlatformerGen-v0`` with ``num_levels=1, start_
 reset then draws ``k + 0``. Per level set the table gives the **flag rate** (``info["flag"]`` at
 the episode's end) and the **mean completion**: the share of the way from the start to the flag
 the player's best x reached (``info["x"]`` in tiles, the env's public ``flag_x``), 1 at the flag.
-The **gap** is training minus unseen (points). Training figures: generations, evaluations,
-the trainer's seconds and the wall time of the ``train`` call; "levels played" counts the
-distinct training levels the generations' episodes actually drew (with few generations and a
-large N many of the N levels are never played, and are unseen in all but name).
+The **gap** is training minus unseen (points); how the unseen episodes ended (the flag, an
+enemy, a pit, spikes, or the time limit) says what the champion has not learned. Training
+figures: generations, evaluations, the trainer's seconds and the wall time of the ``train`` call,
+env steps per second of training (the env and the network together, the validation episodes
+included); "levels played" counts the distinct training levels the generations' episodes and
+the validation episodes (the champion is chosen on them) actually drew: with few generations and
+a large N many of the N levels are never played, and are unseen in all but name.
 
 Everything is deterministic for a seed except where the time limit cuts a run (the number of
-generations depends on the machine's speed). Output: the command, the machine note, the table on
-stdout; progress on stderr. Run directories go to a temporary folder or ``--out DIR``.
+generations depends on the machine's speed); ``--reuse --out DIR`` plays the champions of the
+finished runs in DIR again (for instance with more ``--episodes``) instead of training. Output:
+the command, the machine note, the table on stdout; progress on stderr. Run directories go to a
+temporary folder or ``--out DIR``.
 """
 
 from __future__ import annotations
@@ -64,6 +69,7 @@ import numpy as np  # noqa: E402
 
 from ggp_agents.champion import Champion, load_champion  # noqa: E402
 from ggp_agents.envs import make_env  # noqa: E402
+from ggp_agents.reports.report import load_run  # noqa: E402
 from ggp_agents.spaces import SpaceAdapter  # noqa: E402
 from ggp_agents.training import TrainConfig, TrainResult, generation_seeds, heldout_seeds, train, validation_seeds  # noqa: E402
 from ggp_envs.platformer.generated import PlatformerGenEnv  # noqa: E402
@@ -86,6 +92,31 @@ class Episode:
     completion: float  # best x from the start towards the flag, 0 .. 1
     steps: int
     total: float  # the return
+    end: str  # "flag", "time" (the time limit), or what killed the player: "pit", "spikes", "enemy"
+
+
+ENDS = ("flag", "enemy", "pit", "spikes", "time")
+
+
+@dataclass(frozen=True)
+class Training:
+    """What a finished run's ``summary.json`` says about its training."""
+
+    run_dir: Path
+    generations: int
+    evaluations: int
+    env_steps: int
+    elapsed: float  # the trainer's seconds
+    fitness: float  # the champion's training fitness
+    wall: float | None  # seconds of the train call (None: a reused run)
+
+    @classmethod
+    def of_run(cls, run_dir: Path, wall: float | None = None) -> Training:
+        s = load_run(run_dir).summary
+        if s is None:
+            raise ValueError(f"{run_dir} has not finished (no summary.json)")
+        return cls(Path(run_dir), int(s["generations"]), int(s["evaluations"]), int(s["env_steps"]), float(s["elapsed"]),
+                   float(s["fitness"]), wall)
 
 
 @dataclass
@@ -93,8 +124,7 @@ class Row:
     """One N: its training run and the champion's episodes on each level set."""
 
     n: int
-    result: TrainResult
-    wall: float  # seconds of the train call
+    training: Training
     played: int  # distinct training levels the generations' episodes drew
     train: list[Episode]
     unseen: list[Episode]
@@ -158,7 +188,8 @@ def play(champion: Champion, env, adapter: SpaceAdapter, seed: int) -> Episode:
         done = terminated or truncated
     flag = bool(info["flag"])
     completion = 1.0 if flag else min(1.0, max(0.0, (best - start) / (flag_x - start)))
-    return Episode(level, int(seed), flag, completion, steps, total)
+    end = "flag" if flag else (info["death"] or "time")
+    return Episode(level, int(seed), flag, completion, steps, total, end)
 
 
 def play_generated(champion: Champion, levels: list[int], difficulty, seeds: list[int]) -> list[Episode]:
@@ -209,24 +240,39 @@ def run_one(n: int, args, out: Path) -> Row:
     """Train on N levels, then play the champion on the training, unseen and hand-made levels."""
     if not 1 <= n <= UNSEEN_START:
         raise ValueError(f"N={n}: expected 1 <= N <= {UNSEEN_START:,}, so that the unseen levels are in no training set")
+    run_dir = out / f"levels{n}-seed{args.seed}"
+    if args.reuse and (run_dir / "summary.json").exists():
+        training = reused(run_dir, n, args)
+    else:
+        t = time.perf_counter()
+        train_on_levels(n, args.difficulty, args.seed, run_dir, args.minutes, args.generations, args.pop_size, args.episodes_per_candidate)
+        training = Training.of_run(run_dir, wall=time.perf_counter() - t)
+    print(f"N={n}: {training.generations} generations, {training.evaluations} evaluations, {training.elapsed:.0f} s of training, "
+          f"champion fitness {training.fitness:.4g}", file=sys.stderr, flush=True)
     t = time.perf_counter()
-    result = train_on_levels(n, args.difficulty, args.seed, out / f"levels{n}-seed{args.seed}", args.minutes, args.generations,
-                             args.pop_size, args.episodes_per_candidate)
-    wall = time.perf_counter() - t
-    print(f"N={n}: {result.generations} generations, {result.evaluations} evaluations, {wall:.0f} s, "
-          f"champion fitness {result.fitness:.4g}", file=sys.stderr, flush=True)
-    t = time.perf_counter()
-    champion = load_champion(result.run_dir)
+    champion = load_champion(run_dir)
     k = episodes_of(args)
-    played = levels_played(n, args.difficulty, args.seed, result.generations, k, TrainConfig().validation_episodes)
+    played = levels_played(n, args.difficulty, args.seed, training.generations, k, TrainConfig().validation_episodes)
     seeds = heldout_seeds(args.seed, args.episodes)
-    row = Row(n, result, wall, len(played),
+    row = Row(n, training, len(played),
               train=play_generated(champion, training_levels(n, args.max_train_levels), args.difficulty, seeds),
               unseen=play_generated(champion, unseen_levels(args.unseen), args.difficulty, seeds),
               handmade=play_handmade(champion, seeds), eval_seconds=0.0)
     row.eval_seconds = time.perf_counter() - t
     print(f"N={n}: evaluated in {row.eval_seconds:.0f} s", file=sys.stderr, flush=True)
     return row
+
+
+def reused(run_dir: Path, n: int, args) -> Training:
+    """A finished run of ``run_dir`` (``--reuse``), checked to be the one these settings would train."""
+    config = load_run(run_dir).config
+    want = config["env_kwargs"] == gen_kwargs(n, 0, args.difficulty) and config["train"]["seed"] == args.seed \
+        and config["train"]["episodes"] == episodes_of(args)
+    if not want:
+        raise ValueError(f"--reuse: {run_dir} was trained with {config['env_kwargs']}, seed {config['train']['seed']}, "
+                         f"{config['train']['episodes']} episodes per candidate; these settings ask for {gen_kwargs(n, 0, args.difficulty)}, "
+                         f"seed {args.seed}, {episodes_of(args)}: choose another --out or drop --reuse")
+    return Training.of_run(run_dir)
 
 
 def episodes_of(args) -> int:
@@ -242,21 +288,29 @@ def points(x: float) -> str:
     return "-" if x != x else f"{100 * x:+.0f}"
 
 
-HEADER = ["N (training levels)", "generations", "evaluations", "training s (wall s)", "levels played",
+def ends(episodes: list[Episode]) -> str:
+    """How the episodes ended, e.g. ``flag 58, enemy 30, pit 12`` (counts; none left out)."""
+    counts = {e: sum(x.end == e for x in episodes) for e in ENDS}
+    return ", ".join(f"{e} {c}" for e, c in counts.items() if c)
+
+
+HEADER = ["N (training levels)", "generations", "evaluations", "training s (wall s)", "env steps/s", "levels played",
           "training: flag", "training: completion", "unseen: flag", "unseen: completion", "gap: flag (points)",
-          "gap: completion (points)"] + [f"level {k}: flag, completion" for k in HANDMADE_LEVELS]
+          "gap: completion (points)", "unseen: how episodes end"] + [f"level {k}: flag, completion" for k in HANDMADE_LEVELS]
 
 
 def table_row(row: Row) -> list[str]:
-    r = row.result
+    r = row.training
     tested = len({e.level for e in row.train})
+    wall = "reused" if r.wall is None else f"{r.wall:.0f}"
     return [
         f"{row.n} ({tested} tested)" if tested < row.n else str(row.n),
-        str(r.generations), f"{r.evaluations:,}", f"{r.elapsed:.0f} ({row.wall:.0f})", f"{row.played}/{row.n}",
+        str(r.generations), f"{r.evaluations:,}", f"{r.elapsed:.0f} ({wall})", f"{r.env_steps / r.elapsed:,.0f}" if r.elapsed > 0 else "-",
+        f"{row.played}/{row.n}",
         pct(flag_rate(row.train)), pct(mean_completion(row.train)),
         pct(flag_rate(row.unseen)), pct(mean_completion(row.unseen)),
         points(flag_rate(row.train) - flag_rate(row.unseen)),
-        points(mean_completion(row.train) - mean_completion(row.unseen)),
+        points(mean_completion(row.train) - mean_completion(row.unseen)), ends(row.unseen),
     ] + [f"{sum(e.flag for e in eps)}/{len(eps)}, {pct(mean_completion(eps))}" for eps in row.handmade.values()]
 
 
@@ -297,6 +351,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     parser.add_argument("--pop-size", type=int, default=None, help="NEAT population (default the config's)")
     parser.add_argument("--generations", type=int, default=None, help="also stop after this many generations (default: no limit)")
     parser.add_argument("--out", type=Path, default=None, help="directory for the run directories (default: a new temporary one)")
+    parser.add_argument("--reuse", action="store_true",
+                        help="play the champions of finished runs already in --out (same N, seed, difficulty) instead of training "
+                        "again: to evaluate with other --episodes, --unseen, --max-train-levels")
     args = parser.parse_args(argv)
     for name in ("episodes", "unseen", "max_train_levels"):
         if getattr(args, name) < 1:
@@ -306,6 +363,8 @@ def parse_args(argv=None) -> argparse.Namespace:
         parser.error(f"--levels must be in 1 .. {UNSEEN_START:,} (unseen levels start there), got {bad}")
     if not args.minutes > 0:
         parser.error(f"--minutes must be positive, got {args.minutes}")
+    if args.reuse and args.out is None:
+        parser.error("--reuse plays the runs found in --out DIR: give --out")
     return args
 
 
