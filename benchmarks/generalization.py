@@ -125,7 +125,7 @@ class Row:
 
     n: int
     training: Training
-    played: int  # distinct training levels the generations' episodes drew
+    played: int  # distinct training levels the run played (its generations' and validation episodes)
     train: list[Episode]
     unseen: list[Episode]
     handmade: dict[int, list[Episode]]
@@ -251,8 +251,8 @@ def run_one(n: int, args, out: Path) -> Row:
           f"champion fitness {training.fitness:.4g}", file=sys.stderr, flush=True)
     t = time.perf_counter()
     champion = load_champion(run_dir)
-    k = episodes_of(args)
-    played = levels_played(n, args.difficulty, args.seed, training.generations, k, TrainConfig().validation_episodes)
+    cfg = load_run(run_dir).config["train"]  # the episodes per candidate and validation episodes the run used
+    played = levels_played(n, args.difficulty, args.seed, training.generations, cfg["episodes"], cfg["validation_episodes"])
     seeds = heldout_seeds(args.seed, args.episodes)
     row = Row(n, training, len(played),
               train=play_generated(champion, training_levels(n, args.max_train_levels), args.difficulty, seeds),
