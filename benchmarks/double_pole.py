@@ -17,12 +17,14 @@ threshold 100,000, its sigmoid output mapped to the force as ours is (the Box ac
 ``2 * output - 1`` of ``[-1, 1]``).
 
 **Without velocities** (``ggp/DoublePoleNoVel-v0``, cart position and the two angles): the
-paper's protocol with population 1,000 and recurrent networks: fitness is Gruau et al.'s
+paper's protocol with population 1,000 and recurrent networks (so the paper's fixed compatibility
+threshold, NEATConfig's default with recurrent networks; ``--target-species`` steers it): fitness is Gruau et al.'s
 (``info["gruau_fitness"]`` over a 1,000-step trial, which rewards balancing without jiggle); each
 generation the candidate with the best fitness is tested for 100,000 steps, and the run is solved
 when it balances them. (The paper also asked the solver to balance 200 of 625 random starts for
 1,000 steps; the script reports, for each solver, how many of the 625 it balances, as
-``generalization``, and does not make it a condition.) neat-python is not run on this task.
+``generalization``, and does not make it a condition.) neat-python runs the same protocol with
+its stock XOR config made recurrent (``feed_forward = False``, 3 inputs, the same population).
 
 Output: a markdown table per task (runs solved, mean / median / worst evaluations of the solved
 runs, seconds per run) with the paper's figure, and the command line.
@@ -54,6 +56,8 @@ from ggp_envs.double_pole import RANDOM_START  # noqa: E402
 
 SOLVED = 100_000  # balanced steps that make a solution (the paper's test)
 PAPER = {"markov": ("NEAT paper (table 1)", 3_600, "no failures"), "novel": ("NEAT paper (table 2)", 33_184, "")}
+#: NEATConfig fields set from the command line (``--target-species``) for our runs
+OVERRIDES: dict = {}
 XOR_CONFIG = Path(__file__).resolve().parents[2] / "shared/reference/neat-python/config-xor-feedforward"
 
 
@@ -117,7 +121,7 @@ def run_ours_markov(runs: int, max_generations: int, network: str) -> Runs:
     out = Runs(f"ggp NEAT ({network})")
     for seed in range(runs):
         start = time.perf_counter()
-        neat = NEAT(NEATConfig(network=network), backend.adapter.n_inputs, backend.adapter.n_outputs, seed=seed)
+        neat = NEAT(NEATConfig(network=network, **OVERRIDES), backend.adapter.n_inputs, backend.adapter.n_outputs, seed=seed)
         solved = False
         for g in range(max_generations):
             result = backend.evaluate([neat.network(c) for c in neat.ask()], [0])
@@ -141,7 +145,8 @@ def run_ours_novel(runs: int, max_generations: int, pop_size: int) -> Runs:
     out = Runs(f"ggp NEAT (recurrent, population {pop_size})")
     for seed in range(runs):
         start = time.perf_counter()
-        neat = NEAT(NEATConfig(network="recurrent", pop_size=pop_size), backend.adapter.n_inputs, backend.adapter.n_outputs, seed=seed)
+        cfg = NEATConfig(network="recurrent", pop_size=pop_size, **OVERRIDES)
+        neat = NEAT(cfg, backend.adapter.n_inputs, backend.adapter.n_outputs, seed=seed)
         for g in range(max_generations):
             nets = [neat.network(c) for c in neat.ask()]
             result = backend.evaluate(nets, [0])
@@ -161,10 +166,10 @@ def run_ours_novel(runs: int, max_generations: int, pop_size: int) -> Runs:
 
 
 # ------------------------------------------------------------------------ neat-python
-def neat_python_config(directory: Path) -> Path:
-    """neat-python's stock XOR config with 6 inputs, 1 output and the threshold 100,000."""
+def neat_python_config(directory: Path, changes: dict | None = None) -> Path:
+    """neat-python's stock XOR config with 6 inputs, 1 output and the threshold 100,000 (or ``changes``)."""
     text = XOR_CONFIG.read_text(encoding="utf-8")
-    changes = {"num_inputs": "6", "num_outputs": "1", "fitness_threshold": str(SOLVED)}
+    changes = {"num_inputs": "6", "num_outputs": "1", "fitness_threshold": str(SOLVED), **(changes or {})}
     lines = []
     for line in text.splitlines():
         key = line.split("=")[0].strip()
@@ -207,6 +212,64 @@ def run_neat_python_markov(runs: int, max_generations: int) -> Runs:
     return out
 
 
+def run_neat_python_novel(runs: int, max_generations: int, pop_size: int) -> Runs:
+    """neat-python 2.0 on the paper's no-velocity protocol: its stock XOR config with 3 inputs,
+    recurrent networks (``feed_forward = False``, ``neat.nn.RecurrentNetwork``) and the population
+    ours has; the same Gruau fitness over a 1,000-step trial and the same 100,000-step test of each
+    generation's best."""
+    import neat  # the bench extra: pip install neat-python==2.0.0
+
+    changes = {"num_inputs": "3", "feed_forward": "False", "pop_size": str(pop_size), "fitness_threshold": "1e300"}
+    with tempfile.TemporaryDirectory() as tmp:
+        config = neat.Config(neat.DefaultGenome, neat.DefaultReproduction, neat.DefaultSpeciesSet, neat.DefaultStagnation,
+                             str(neat_python_config(Path(tmp), changes)))
+    trial, test = gym.make("ggp/DoublePoleNoVel-v0", max_episode_steps=1000), gym.make("ggp/DoublePoleNoVel-v0")
+    solved_at: list[int] = []
+
+    def policy(net):
+        net.reset()
+        return lambda obs: [2.0 * net.activate(obs)[0] - 1.0]
+
+    def eval_genomes(genomes, config):
+        best, best_fitness = None, -np.inf
+        for _, genome in genomes:
+            net = neat.nn.RecurrentNetwork.create(genome, config)
+            act, info = policy(net), {}
+            obs, _ = trial.reset(seed=0)
+            for _ in range(1000):
+                obs, _, terminated, truncated, info = trial.step(act(obs))
+                if terminated or truncated:
+                    break
+            genome.fitness = float(info["gruau_fitness"])
+            if genome.fitness > best_fitness:
+                best, best_fitness = net, genome.fitness
+        if balanced_steps(test, policy(best)) >= SOLVED:
+            solved_at.append(len(genomes))
+
+    out = Runs(f"neat-python 2.0 (recurrent, population {pop_size})")
+    for seed in range(runs):
+        start = time.perf_counter()
+        population = neat.Population(config, seed=seed)
+        solved_at.clear()
+        generations = 0
+        try:
+            while generations < max_generations and not solved_at:
+                population.run(eval_genomes, 1)
+                generations += 1
+        except neat.CompleteExtinctionException:
+            pass
+        if solved_at:
+            out.evaluations.append(generations * pop_size)
+        else:
+            out.failures += 1
+        out.seconds.append(time.perf_counter() - start)
+        print(f"  neat-python seed {seed}: {'solved' if solved_at else 'failed'} after {generations} generations, "
+              f"{out.seconds[-1]:.1f} s", file=sys.stderr, flush=True)
+    trial.close()
+    test.close()
+    return out
+
+
 # ------------------------------------------------------------------------------ main
 def table(task: str, results: list[Runs], budget: int) -> str:
     name, figure, note = PAPER[task]
@@ -225,9 +288,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--network", choices=("feedforward", "recurrent"), default="feedforward", help="our NEAT's networks (markov)")
     parser.add_argument("--pop-size", type=int, default=1000, help="our population on the no-velocity task (paper: 1,000)")
     parser.add_argument("--skip-neat-python", action="store_true", help="only our NEAT")
+    parser.add_argument("--target-species", type=int, default=None,
+                        help="our NEATConfig.target_species (default: NEATConfig's, which steers toward 8 species with "
+                        "feed-forward networks and keeps the paper's fixed threshold with recurrent ones)")
     args = parser.parse_args(argv)
     if args.runs < 1 or args.max_generations < 1:
         parser.error("--runs and --max-generations must be at least 1")
+    if args.target_species is not None:
+        if args.target_species < 0:
+            parser.error("--target-species must be at least 0")
+        OVERRIDES["target_species"] = args.target_species
     print(f"`python benchmarks/{Path(__file__).name} {shlex.join(argv if argv is not None else sys.argv[1:])}` "
           f"({platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()})\n")
     if args.task == "markov":
@@ -237,6 +307,8 @@ def main(argv: list[str] | None = None) -> int:
         budget = args.max_generations * 150
     else:
         results = [run_ours_novel(args.runs, args.max_generations, args.pop_size)]
+        if not args.skip_neat_python:
+            results.append(run_neat_python_novel(args.runs, args.max_generations, args.pop_size))
         budget = args.max_generations * args.pop_size
     print(table(args.task, results, budget))
     ours = results[0]

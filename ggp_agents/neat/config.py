@@ -9,6 +9,21 @@ is ``add_connection_rate`` (0.3, the paper's large-population rate, instead of t
 on XOR, seeds 0-29, 0.05 solved 30/30 in 5,285 evaluations on average, above the paper's 4,755;
 0.1 in 4,000, 0.2 in 3,510, 0.3 in 3,450 (and 100/100 seeds in about 3,000).
 
+Speciation: the paper's fixed compatibility threshold (3.0) lumps a game's population into one
+species once genomes hold more than a few dozen genes (the distance's disjoint and excess terms
+are divided by the genome size N), and with one species NEAT's protection of new structure is
+off: on Flappy Bird, seeds 0-9, 93 % of all generations had a single species. So with
+feed-forward networks the threshold is steered toward 8 species by default (``threshold_step``
+0.2, relative; :func:`~ggp_agents.neat.species.steer_threshold`), chosen with
+``benchmarks/speciation.py`` against the fixed threshold and a target of 4 (evaluations to solve,
+mean over solved runs; benchmarks/RESULTS.md has the tables): XOR, 50 seeds, 3,039 (fixed 3,210,
+target 4 2,784); double pole with velocities, 10 seeds, 3,840 and worst 5,400 (fixed 4,305 and
+8,700, target 4 4,890); Flappy Bird, 10 seeds, median 8,775 (fixed 13,050, target 4 10,950) with
+7.9 species on average (fixed 1.2); Snake and Pong about the same. With recurrent networks the
+fixed threshold did better on both memory tasks measured (double pole without velocities,
+population 1,000, 10 seeds: 32,000 evaluations against 35,100 steered; recalling the last bit, 8
+seeds: 42 generations on average against more than 60), so there it stays the default.
+
 Mutations of one offspring are drawn independently of each other (the paper gives no order or
 exclusion; its reference code skips weight mutation after a structural one).
 """
@@ -104,6 +119,26 @@ class NEATConfig(Config):
     distance_includes_bias: bool = option(
         True, "biases of matching nodes count in W (the paper's biases were weights from a bias input)"
     )
-    target_species: int = option(0, "steer the threshold toward this many species (0: fixed threshold, as in the paper)", low=0)
-    threshold_step: float = option(0.3, "threshold change per generation when steering toward target_species", low=0.0, low_open=True)
+    target_species: int | None = option(
+        None,
+        "steer the threshold toward this many species, from compatibility_threshold on (0: a fixed threshold, as in "
+        "the paper); None: 8 with feed-forward networks, 0 with recurrent ones (chosen on evidence: see the module "
+        "docstring; species_target is the value in effect)",
+        low=0,
+    )
+    threshold_step: float = option(
+        0.2,
+        "relative threshold change per generation when steering: times 1 + step after a generation with more species "
+        "than target_species, divided by it after one with fewer (chosen with target_species)",
+        low=0.0,
+        low_open=True,
+    )
     min_threshold: float = option(0.3, "the steered threshold never goes below this", low=0.0, low_open=True)
+
+    @property
+    def species_target(self) -> int:
+        """The number of species the threshold is steered toward (0: not steered): ``target_species``,
+        or when that is None, 8 with feed-forward networks and 0 with recurrent ones."""
+        if self.target_species is not None:
+            return self.target_species
+        return 8 if self.network == "feedforward" else 0

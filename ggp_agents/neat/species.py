@@ -3,6 +3,12 @@
 * :func:`speciate` puts each genome in the first species whose representative is closer than
   the threshold, or founds a new species with it as representative. Representatives are
   random members of the species in the previous generation (chosen by the strategy).
+* :func:`steer_threshold` moves the compatibility threshold toward a target number of species
+  (when ``species_target`` is not 0): multiplied by ``1 + threshold_step`` after a generation with
+  more species than the target, divided by it after one with fewer, never below
+  ``min_threshold``. A relative step because distances differ in scale by a factor of ten and
+  more between genomes of a few genes (N = 1: a disjoint gene adds ``c2``) and genomes of
+  hundreds (N = their size: a gene adds ``c2 / N``).
 * :func:`allot_offspring` shares fitness explicitly: a genome's adjusted fitness is its
   fitness divided by its species' size, and each species gets offspring in proportion to the
   sum of its members' adjusted fitnesses (its mean fitness). Fitness sharing needs
@@ -24,7 +30,7 @@ import numpy as np
 
 from ggp_agents.neat.genome import Genome
 
-__all__ = ["Species", "speciate", "update_stagnation", "allot_offspring", "sharing_fitness"]
+__all__ = ["Species", "speciate", "steer_threshold", "update_stagnation", "allot_offspring", "sharing_fitness"]
 
 
 class Species:
@@ -93,6 +99,16 @@ def speciate(
         rest = rest[~hit]
         species.append(s)
     return [s for s in species if s.members], next_key
+
+
+def steer_threshold(threshold: float, n_species: int, cfg) -> float:
+    """The threshold for the next generation, given this one's and its number of species
+    (unchanged when ``cfg.species_target`` is 0 or met)."""
+    target = cfg.species_target
+    if not target or n_species == target:
+        return threshold
+    factor = 1.0 + cfg.threshold_step
+    return threshold * factor if n_species > target else max(cfg.min_threshold, threshold / factor)
 
 
 class _GeneTable:

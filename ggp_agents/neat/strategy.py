@@ -15,7 +15,9 @@ One generation, as in section 3 of Stanley & Miikkulainen (2002):
    (``crossover_rate``; the second parent from another species with ``interspecies_rate``)
    then mutation, or mutation alone;
 4. each surviving species takes a random member of the old generation as representative and the
-   new generation is speciated against them (steering the threshold if ``target_species``).
+   new generation is speciated against them, with the threshold steered from this
+   generation's number of species unless ``species_target`` is 0
+   (:func:`~ggp_agents.neat.species.steer_threshold`).
 
 The number of parents of a species of ``n`` members is ``floor(survival_threshold * n) + 1``
 (at most ``n``): the paper does not give the rule; this is its reference implementation's.
@@ -30,7 +32,7 @@ import numpy as np
 from ggp_agents.neat.config import NEATConfig
 from ggp_agents.neat.genome import Genome, compile_genome, crossover, initial_genome, mutate, mutate_values
 from ggp_agents.neat.innovation import InnovationTracker
-from ggp_agents.neat.species import Species, allot_offspring, speciate, update_stagnation
+from ggp_agents.neat.species import Species, allot_offspring, speciate, steer_threshold, update_stagnation
 from ggp_agents.network import Network
 from ggp_agents.strategy import Strategy
 
@@ -42,7 +44,9 @@ class NEAT(Strategy):
 
     :meth:`tell` returns the :class:`~ggp_agents.strategy.Strategy` metrics, with ``"species"``
     and ``"species_sizes"`` those of the species the told genomes were in (before the next
-    generation is speciated).
+    generation is speciated), and one of its own: ``"compatibility_threshold"``, the threshold
+    those species were made with (steered toward ``species_target`` from one generation to the
+    next; the threshold the next generation gets is :attr:`threshold` after the tell).
     """
 
     name = "neat"
@@ -55,7 +59,7 @@ class NEAT(Strategy):
         cfg = self.config
         self.innovations = InnovationTracker(self.n_inputs * self.n_outputs, self.n_inputs + self.n_outputs)
         self.population = [initial_genome(self.n_inputs, self.n_outputs, cfg, self.rng) for _ in range(cfg.pop_size)]
-        self.threshold = cfg.compatibility_threshold
+        self.threshold = cfg.compatibility_threshold  # the one the current species were made with
         self.species, self.next_species = speciate(self.population, [], self.threshold, cfg, 0, 0)
         self._defer: tuple[list, list] | None = None  # during _tell: genomes awaiting weight / bias mutation
 
@@ -75,7 +79,11 @@ class NEAT(Strategy):
         generation = self.generation
         self.innovations.new_generation()
         species = self.species
-        metrics = {"species": len(species), "species_sizes": {str(s.key): len(s.members) for s in species}}
+        metrics = {
+            "species": len(species),
+            "species_sizes": {str(s.key): len(s.members) for s in species},
+            "compatibility_threshold": self.threshold,
+        }
         update_stagnation(species, f, generation)
         best_index = int(np.argmax(f))
         reproduce = [
@@ -104,12 +112,8 @@ class NEAT(Strategy):
         mutate_values(*self._defer, cfg, rng)
         self._defer = None
         self.population = new_pop
+        self.threshold = steer_threshold(self.threshold, len(species), cfg)
         self.species, self.next_species = speciate(new_pop, survivors, self.threshold, cfg, self.next_species, generation + 1)
-        if cfg.target_species:
-            if len(self.species) < cfg.target_species:
-                self.threshold = max(cfg.min_threshold, self.threshold - cfg.threshold_step)
-            elif len(self.species) > cfg.target_species:
-                self.threshold += cfg.threshold_step
         return metrics
 
     def _offspring(self, pop, f, parents: list[int], k: int, champions: list[int]) -> Genome:

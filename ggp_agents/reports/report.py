@@ -10,7 +10,8 @@ Both go inside the run directory and hold the same things:
   mean reaches it, with a word when it falls short of a threshold the run stopped on;
 - the fitness per generation: best, mean, a mean ± std band, and the best so far (log.jsonl);
 - for NEAT, the species over time (a stacked plot of species sizes when the log has
-  ``species_sizes``, the species count otherwise) and the network size over time (mean hidden
+  ``species_sizes``, the species count otherwise; with the compatibility threshold on a second
+  axis when the log has it) and the network size over time (mean hidden
   nodes and connections of the population);
 - a drawing of the champion's network (:mod:`ggp_agents.reports.drawing`);
 - a GIF of the champion playing one episode from reset seed 0 (:func:`~ggp_agents.reports.record.record`,
@@ -264,6 +265,13 @@ def plot_species(rows: list[dict], path: Path) -> Path:
         ax.set_ylabel("species")
         ax.set_title("Number of species per generation")
     integer_axis(ax.yaxis)
+    thresholds = [r.get("compatibility_threshold") for r in rows]
+    if thresholds and all(isinstance(t, (int, float)) for t in thresholds):
+        twin = ax.twinx()
+        twin.plot(g, thresholds, color="black", linewidth=1.2, linestyle="--", label="compatibility threshold")
+        twin.set_ylabel("compatibility threshold")
+        twin.set_ylim(bottom=0)
+        twin.legend(fontsize=7, loc="lower right")
     generation_axis(ax)
     return save_figure(fig, path)
 
@@ -376,7 +384,9 @@ def write_report(
     if any(r.get("species") is not None for r in run.log):
         stacked = species_sizes(run.log) is not None
         sections.append(_Section("Species", plot_species(run.log, files / "species.png"),
-                                 "Genomes per species, stacked." if stacked else "Number of species (the log has no per-species sizes)."))
+                                 ("Genomes per species, stacked." if stacked else "Number of species (the log has no per-species sizes).")
+                                 + (" Dashed: the compatibility threshold each generation was speciated with (right axis)."
+                                    if all(isinstance(r.get("compatibility_threshold"), (int, float)) for r in run.log) else "")))
     if any(r.get("win_rate_computer") is not None for r in run.log):
         sections.append(_Section("Win rates", plot_win_rates(run.log, files / "win_rates.png"),
                                  "Self-play: the win rate of each generation's best over fixed matches against the "

@@ -142,6 +142,7 @@ def log_row(generation: int, networks, result, seconds: float, metrics: dict, to
         "threshold_confirmed": totals["threshold_confirmed"],
         "species": metrics.get("species"),
         "species_sizes": metrics.get("species_sizes"),
+        "compatibility_threshold": metrics.get("compatibility_threshold"),
         "hidden_nodes_mean": float(np.mean([n.n_nodes - n.n_outputs for n in networks])),
         "connections_mean": float(np.mean([n.n_connections for n in networks])),
         "evaluations": totals["evaluations"],

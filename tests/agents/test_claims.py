@@ -26,6 +26,7 @@ import ggp_agents.evaluation.serial as evaluation  # noqa: E402
 from ggp_agents import resume, train  # noqa: E402
 from ggp_agents.cli import main  # noqa: E402
 from ggp_agents.evaluation import SerialBackend  # noqa: E402
+from ggp_agents.neat import NEATConfig  # noqa: E402
 from ggp_agents.reports.report import heldout, load_run, summary_rows  # noqa: E402
 from ggp_agents.training import generation_seeds, heldout_seeds, validation_seeds  # noqa: E402
 
@@ -64,7 +65,9 @@ if ENV_ID not in gym.registry:
 
 #: log columns that measure time, so differ between otherwise identical runs
 TIMING = ("evals_per_s", "steps_per_s", "seconds", "elapsed")
-NOISY = dict(pop_size=30, episodes=1, generations=15, seed=0, heldout_episodes=20)
+#: the scenarios below (a lucky stop, confirmation attempts before and after generation 9) were found on
+#: the trajectories of the paper's fixed compatibility threshold, so they keep it
+NOISY = dict(config=NEATConfig(pop_size=30, target_species=0), episodes=1, generations=15, seed=0, heldout_episodes=20)
 #: a threshold only luck reaches, and validation on 2 seeds, so that champions reach it on validation
 #: too and the confirmation seeds have something to refuse (seed 0: at generations 3 and 13)
 LUCKY = dict(NOISY, fitness_threshold=0.8, validation_episodes=2)

@@ -6,7 +6,7 @@ import pytest
 
 from ggp_agents.neat import NEAT, NEATConfig
 from ggp_agents.neat.genome import Genome, distance, initial_genome
-from ggp_agents.neat.species import Species, allot_offspring, sharing_fitness, speciate
+from ggp_agents.neat.species import Species, allot_offspring, sharing_fitness, speciate, steer_threshold
 from ggp_agents.problems.xor import xor_fitness
 
 QUIET = dict(  # no mutation at all: species keep their members' structure
@@ -73,21 +73,65 @@ def test_bulk_speciation_equals_checking_each_genome_in_turn():
         assert [assignment[i] for i in range(len(genomes))] == expected
 
 
-def test_dynamic_threshold_steers_toward_the_target_number_of_species():
+def test_steered_threshold_moves_by_the_relative_step_toward_the_target_number_of_species():
     cfg = NEATConfig(pop_size=60, target_species=4, threshold_step=0.5, min_threshold=0.5)
     neat = NEAT(cfg, 2, 1, seed=1)
-    counts = []
+    counts, moved = [], {-1: 0, 1: 0}
     for _ in range(30):
-        before = neat.threshold
+        before, told = neat.threshold, len(neat.species)
         run(neat, 1)
-        n = len(neat.species)
-        counts.append(n)
-        expected = before if n == 4 else (max(0.5, before - 0.5) if n < 4 else before + 0.5)
-        assert neat.threshold == expected
+        counts.append(told)
+        if told == 4:
+            assert neat.threshold == before
+        elif told > 4:
+            assert neat.threshold == before * 1.5
+            moved[1] += 1
+        else:
+            assert neat.threshold == max(0.5, before / 1.5)
+            moved[-1] += 1
+    assert moved[1] and moved[-1]  # both directions were taken
     assert 3 <= np.mean(counts[-15:]) <= 6
-    fixed = NEAT(NEATConfig(pop_size=60), 2, 1, seed=1)
+    assert steer_threshold(0.6, 1, cfg) == 0.5  # never below min_threshold
+    fixed = NEAT(NEATConfig(pop_size=60, target_species=0), 2, 1, seed=1)
     run(fixed, 10)
     assert fixed.threshold == 3.0
+
+
+def test_with_the_defaults_several_species_hold_where_the_fixed_threshold_keeps_one():
+    # 20 inputs: 20 connection genes from the start, so the distance is normalized by N >= 20 and
+    # the paper's fixed threshold 3.0 lumps everything together (Flappy Bird and the platformer
+    # start above 20 genes too); the fitness favours one lineage (the largest first weight).
+    def species_counts(cfg, seed):
+        neat = NEAT(cfg, 20, 1, seed=seed)
+        counts = []
+        for _ in range(40):
+            counts.append(neat.tell([g.conns[0][2] for g in neat.ask()])["species"])
+        return counts
+
+    for seed in (0, 1):
+        assert set(species_counts(NEATConfig(target_species=0), seed)) == {1}
+        counts = species_counts(NEATConfig(), seed)
+        assert min(counts[15:]) >= 3, counts
+        assert 6 <= np.mean(counts[15:]) <= 10, counts  # around the default target, 8
+
+
+def test_compatibility_threshold_metric_is_the_one_the_told_genomes_were_speciated_with():
+    neat = NEAT(NEATConfig(), 2, 1, seed=2)
+    thresholds = []
+    for _ in range(12):
+        candidates = neat.ask()
+        species = [(s.representative, list(s.members)) for s in neat.species]
+        metrics = neat.tell([xor_fitness(neat.network(c)) for c in candidates])
+        t = metrics["compatibility_threshold"]
+        thresholds.append(t)
+        # first fit: each genome is closer than t to its species' representative and not closer
+        # to the representative of any species before it
+        for k, (rep, members) in enumerate(species):
+            for i in members:
+                assert distance(candidates[i], rep, neat.config) < t
+                assert all(distance(candidates[i], r, neat.config) >= t for r, _ in species[:k])
+    assert thresholds[0] == NEATConfig().compatibility_threshold
+    assert len(set(thresholds)) >= 8  # steered every generation, so a lagging value would be caught
 
 
 # ------------------------------------------------------------------------------ fitness sharing
@@ -164,8 +208,9 @@ def test_tell_reports_the_species_the_told_genomes_were_in_not_the_next_ones():
     for _ in range(15):
         candidates = neat.ask()
         told = {str(s.key): len(s.members) for s in neat.species}  # what the trainer reads before tell
+        threshold = neat.threshold
         metrics = neat.tell([xor_fitness(neat.network(c)) for c in candidates])
-        assert metrics == {"species": len(told), "species_sizes": told}
+        assert metrics == {"species": len(told), "species_sizes": told, "compatibility_threshold": threshold}
         differed += told != {str(s.key): len(s.members) for s in neat.species}
     assert differed >= 5  # the next generation's species are other ones, so the test tells them apart
 

@@ -410,6 +410,7 @@ def test_report_plots_stacked_species_when_the_log_has_species_sizes(runs, tmp_p
     assert ids == ["1", "2"] and sizes.tolist() == [[20, 0]] + [[12, 8]] * (len(rows) - 1)
     _, md_path = write_report(run, video=False)
     assert "Genomes per species, stacked." in md_path.read_text()
+    assert "Dashed: the compatibility threshold" in md_path.read_text()  # logged by NEAT runs, drawn on a second axis
 
 
 def test_report_of_an_env_without_rgb_array_says_there_is_no_video(runs):

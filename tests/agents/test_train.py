@@ -31,8 +31,8 @@ TIMING = ("evals_per_s", "steps_per_s", "seconds", "elapsed")
 #: the per-generation log columns the trainer documents
 LOG_KEYS = {
     "generation", "best", "mean", "std", "min", "best_so_far", "champion_fitness", "champion_validation", "champion_confirmation",
-    "threshold_confirmed", "species", "hidden_nodes_mean", "connections_mean", "evaluations", "env_steps", "evals_per_s", "steps_per_s",
-    "seconds", "elapsed",
+    "threshold_confirmed", "species", "compatibility_threshold", "hidden_nodes_mean", "connections_mean", "evaluations", "env_steps",
+    "evals_per_s", "steps_per_s", "seconds", "elapsed",
 }
 #: a quick CartPole: episodes of at most 60 steps, so the 475 threshold is never reached
 SHORT_CARTPOLE = {"max_episode_steps": 60}
@@ -236,6 +236,9 @@ def test_run_directory_holds_config_log_checkpoints_and_champion(tmp_path, monke
         assert row["evaluations"] == 20 * i
         assert row["min"] <= row["mean"] <= row["best"] <= row["best_so_far"]
         assert isinstance(row["species"], int) and row["species"] >= 1
+        assert isinstance(row["compatibility_threshold"], float) and row["compatibility_threshold"] > 0
+    assert rows[0]["compatibility_threshold"] == NEATConfig().compatibility_threshold
+    assert len({r["compatibility_threshold"] for r in rows}) > 1  # steered toward target_species
     assert [r["best_so_far"] for r in rows] == sorted(r["best_so_far"] for r in rows)
     assert rows[-1]["env_steps"] == result.env_steps
 
@@ -368,7 +371,7 @@ def test_with_validation_top_0_a_tie_at_the_top_is_decided_on_the_validation_see
         return scores, 7 * len(networks)
 
     monkeypatch.setattr(champion_policy.ChampionPolicy, "validation", scripted)
-    result = train("CartPole-v1", "neat", seed=3, generations=8, validation_top=0, out=tmp_path / "run", **FAST)
+    result = train("CartPole-v1", "neat", seed=0, generations=8, validation_top=0, out=tmp_path / "run", **FAST)
     assert result.fitness == 60.0
     at_top = [(score, net) for fitness, score, net in calls if fitness == result.fitness]
     assert len(at_top) >= 3  # the first champion at 60 and at least two challengers
@@ -377,7 +380,7 @@ def test_with_validation_top_0_a_tie_at_the_top_is_decided_on_the_validation_see
     assert champion_data(tmp_path / "run")["network"] == best_net
     assert read_log(tmp_path / "run")[-1]["champion_validation"] == best_score
     # validation changes only the champion: the same evolution, plus the validation episodes' steps (7 a network)
-    plain = train("CartPole-v1", "neat", seed=3, generations=8, validation_episodes=0, out=tmp_path / "plain", **FAST)
+    plain = train("CartPole-v1", "neat", seed=0, generations=8, validation_episodes=0, out=tmp_path / "plain", **FAST)
     rows, plain_rows = read_log(tmp_path / "run"), read_log(tmp_path / "plain")
     assert [(r["best"], r["mean"]) for r in rows] == [(r["best"], r["mean"]) for r in plain_rows]
     assert result.env_steps - plain.env_steps == 7 * len(calls)
