@@ -47,6 +47,10 @@ class TrainConfig(Config):
         20, "episodes on fresh confirmation seeds a champion whose validation mean reaches fitness_threshold plays; "
         "the run stops only if their mean reaches it too (0: stop when a generation's best training fitness reaches it)", low=0,
     )
+    memory_limit_gb: float = option(
+        8.0, "refuse a run whose population is estimated to need more memory than this, in GB (training/bounds.py)", low=0.0,
+        low_open=True,
+    )
     checkpoint_every: int = option(10, "generations between checkpoints", low=1)
     keep_checkpoints: int = option(3, "checkpoints kept on disk (older ones are deleted)", low=1)
 

@@ -52,6 +52,7 @@ from ggp_agents.evaluation.core import EnvTask, EvaluationError, FitnessKeyError
 from ggp_agents.evaluation.serial import evaluate_candidate
 from ggp_agents.selfplay import SelfPlayConfig, SelfPlayTask
 from ggp_agents.spaces import SpaceAdapter
+from ggp_agents.training.bounds import check_memory
 from ggp_agents.training.champion_policy import ChampionPolicy, top_candidates
 from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config
 from ggp_agents.training.files import RunFiles
@@ -172,6 +173,7 @@ class _Run:
             raise ValueError(
                 f"{env_id} has no reward_threshold, so the run needs a stop: set generations, time_limit or fitness_threshold"
             )
+        check_memory(cfg.algorithm, algo_cfg, self.adapter.n_inputs, self.adapter.n_outputs, cfg.memory_limit_gb, env_id)
         self.strategy = ALGORITHMS[cfg.algorithm][0](algo_cfg, self.adapter.n_inputs, self.adapter.n_outputs, seed=cfg.seed)
         if env.two_player:
             self.task = SelfPlayTask(env, fitness_key=cfg.fitness_key, output_activation=algo_cfg.output_activation,
