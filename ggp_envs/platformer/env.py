@@ -22,17 +22,25 @@ from gymnasium import spaces
 from .._base import GameEnv
 from ..canvas import load_pygame
 from ..keys import key_bindings
-from .level import ROWS, SOLID, TILE, Level, resolve_level
-from .physics import (
-    DT,
-    JUMP_SPEED,
-    MAX_FALL,
-    PLAYER_HH,
-    PLAYER_HW,
-    RUN_SPEED,
-    build_space,
-    move_player,
+from . import chipmunk
+from .level import ROWS, TILE, Level, resolve_level
+from .observation import (
+    DEADLY,
+    ENEMY_VIEW_X,
+    ENEMY_VIEW_Y,
+    N_TILES,
+    OBS_NAMES,
+    PAD_BOTTOM,
+    PAD_LEFT,
+    PAD_TOP,
+    SOLID_CODE,
+    WIN_COLS,
+    WIN_ROWS,
+    Codes,
+    heuristic,
+    tile_at,
 )
+from .physics import DT, JUMP_SPEED, MAX_FALL, PLAYER_HH, PLAYER_HW, RUN_SPEED, build_space, step_player
 
 __all__ = ["PlatformerEnv", "heuristic", "tile_at"]
 
@@ -41,7 +49,6 @@ BOUNCE_SPEED = 220.0  # px/s upwards after a stomp (JUMP_SPEED if jump is held)
 ENEMY_HW, ENEMY_HH = 7.0, 7.0
 ENEMY_SPEED = 30.0  # px/s, jittered by +-10 % per enemy and episode
 ENEMY_WAKE = 14 * TILE  # an enemy starts walking when the player comes this close
-ENEMY_VIEW_X, ENEMY_VIEW_Y = 10 * TILE, 8 * TILE  # enemies inside this box are observed
 SQUASH_STEPS = 10  # frames a stomped enemy stays visible
 
 # ----------------------------------------------------------------------------- rewards and score
@@ -52,26 +59,15 @@ STOMP_REWARD = 1.0
 DEATH_PENALTY = -25.0
 FLAG_REWARD = 50.0
 
-# ----------------------------------------------------------------------------- observation window
-WIN_ROWS = tuple(range(-3, 2))  # tile rows relative to the player's row (negative = above)
-WIN_COLS = tuple(range(-1, 6))  # tile columns relative to the player's column (positive = ahead)
-PAD_TOP, PAD_BOTTOM, PAD_LEFT, PAD_RIGHT = 4, 3, 2, 6  # padding of the code grid around the map
-EMPTY, SOLID_CODE, DEADLY, COIN_CODE = 0.0, 1.0, -1.0, 0.5
-
 # (move, run, jump) per action
 ACTIONS = ((0, 0, 0), (1, 0, 0), (1, 0, 1), (1, 1, 0), (1, 1, 1), (0, 0, 1), (-1, 0, 0))
 
 ASLEEP, WALKING, SQUASHED, GONE = 0, 1, 2, 3  # enemy states
 
-_OBS_NAMES = (
-    ("vx", "vy", "on_ground", "height", "x_in_tile")
-    + tuple(f"tile_r{dr:+d}_c{dc:+d}" for dr in WIN_ROWS for dc in WIN_COLS)
-    + tuple(f"enemy{k}_{what}" for k in (1, 2) for what in ("dx", "dy", "present"))
-)
-N_TILES = len(WIN_ROWS) * len(WIN_COLS)
-assert len(WIN_ROWS) == 5, "observation() slices exactly five window rows"
-I_TILES = 5  # index of the first tile entry
-I_ENEMIES = I_TILES + N_TILES
+_W = len(WIN_COLS)  # width of the tile window
+_NO_ENEMY = (0.0, 0.0, 0.0)  # an enemy slot of the observation with no enemy in it
+_NO_ENEMIES = _NO_ENEMY + _NO_ENEMY
+
 
 
 class PlatformerEnv(GameEnv):
@@ -216,7 +212,7 @@ class PlatformerEnv(GameEnv):
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
     width = 320
     height = 240
-    observation_names = _OBS_NAMES
+    observation_names = OBS_NAMES
     action_names = ("idle", "right", "right_jump", "right_run", "right_run_jump", "jump", "left")
     keyboard_help = "Right: walk, Shift: run, Up or Space: jump, Left: back"
 
@@ -234,7 +230,7 @@ class PlatformerEnv(GameEnv):
         super().__init__(render_mode)
         self.action_space = spaces.Discrete(len(ACTIONS))
         low = np.array([-1, -1, 0, 0, 0] + [-1] * N_TILES + [-1, -1, 0] * 2, dtype=np.float32)
-        high = np.ones(len(_OBS_NAMES), dtype=np.float32)
+        high = np.ones(len(OBS_NAMES), dtype=np.float32)
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.set_level(resolve_level(level))
         self._reset_state()
@@ -250,36 +246,11 @@ class PlatformerEnv(GameEnv):
         self._build_space()
 
     def _build_codes(self) -> None:
-        """The padded grid of observation codes (one flat list) for the level as it starts."""
-        lv = self.level
-        cols = lv.cols
-        self._pw = pw = cols + PAD_LEFT + PAD_RIGHT
-        rows = ROWS + PAD_TOP + PAD_BOTTOM
-        codes = [SOLID_CODE] * (pw * rows)
-        grid = lv.grid
-        for c in range(cols):
-            floor_below = False  # a solid tile at this row or below in this column
-            for r in range(ROWS + PAD_BOTTOM - 1, -PAD_TOP - 1, -1):
-                if r >= ROWS:
-                    code = DEADLY
-                elif r < 0:
-                    code = EMPTY if floor_below else DEADLY
-                elif grid[r][c] in SOLID:
-                    floor_below = True
-                    code = SOLID_CODE
-                elif grid[r][c] == "^":
-                    code = DEADLY
-                else:
-                    code = EMPTY if floor_below else DEADLY
-                codes[(r + PAD_TOP) * pw + c + PAD_LEFT] = code
-        self._bare_codes = codes  # without coins
-        with_coins = list(codes)
-        for r, c in lv.coins:
-            with_coins[self._cell(r, c)] = COIN_CODE
-        self._start_codes = with_coins
-        self._start_items = {self._cell(r, c): "o" for r, c in lv.coins}
-        self._start_items.update({self._cell(r, c): "^" for r, c in lv.spikes})
-        self._start_blocks = frozenset(self._cell(r, c) for r, c in lv.blocks)
+        """The padded grid of observation codes for the level as it starts (:class:`observation.Codes`)."""
+        grid = Codes(self.level)
+        self._pw = grid.pw
+        self._bare_codes, self._start_codes = grid.bare, grid.start
+        self._start_items, self._start_blocks = grid.items, grid.blocks
 
     def _cell(self, row: int, col: int) -> int:
         """Index of tile (row, col) in the padded code grid."""
@@ -288,6 +259,12 @@ class PlatformerEnv(GameEnv):
     def _build_space(self) -> None:
         """A new pymunk space of the level with the player in it (:func:`physics.build_space`)."""
         self.space, self.player_body, self.player_shape = build_space(self.level)
+        self._handles = None  # their C handles, asked for on the first step (_physics)
+
+    def __getstate__(self) -> dict:  # C handles are not copied: a copy asks for its own
+        state = dict(self.__dict__)
+        state["_handles"] = None
+        return state
 
     def _reset_state(self, rng: np.random.Generator | None = None) -> None:
         lv = self.level
@@ -320,6 +297,7 @@ class PlatformerEnv(GameEnv):
                 direction, speed = -1, ENEMY_SPEED
             self.enemies.append([c * TILE + TILE / 2, (r + 1) * TILE - ENEMY_HH, direction, speed, ASLEEP, 0])
         self._asleep_from = 0  # enemies[i] with i >= this are asleep (they are sorted by x)
+        self._walking = []  # the walking enemies (the lists in self.enemies), in their order there
         self.steps = 0
         self._coins = 0
         self._stomps = 0
@@ -327,7 +305,6 @@ class PlatformerEnv(GameEnv):
         self._dead = False
         self._death = ""  # what killed the player: "pit", "spikes" or "enemy"
         self._terminated = self._truncated = False
-        self._obs = self.observation()
 
     # ------------------------------------------------------------------- state, for tests and tools
     x = property(lambda self: self._x, doc="The player's centre x, px.")
@@ -348,13 +325,12 @@ class PlatformerEnv(GameEnv):
         self.player_body.velocity = (self._vx, self._vy)
         self._on_ground = self._standing()
         self._best_x = max(self._best_x, self._x)
-        self._obs = self.observation()
 
     def place_enemies(self, enemies) -> None:
         """Replace the enemies by ``enemies``, ``(x, y, direction, speed)`` each (px, +-1, px/s), all awake."""
         self.enemies = [[float(x), float(y), direction, float(speed), WALKING, 0] for x, y, direction, speed in enemies]
         self._asleep_from = len(self.enemies)
-        self._obs = self.observation()
+        self._walking = list(self.enemies)
 
     # ------------------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -364,12 +340,12 @@ class PlatformerEnv(GameEnv):
         self._reset_state(self.np_random)
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), self.current_info()
+        return self.observation(), self.current_info()
 
     def step(self, action):
         a = self._action_index(action)
         if self._terminated or self._truncated:
-            return self._finished_step(self._obs.copy(), self._terminated, self._truncated, self.current_info())
+            return self._finished_step(self.observation(), self._terminated, self._truncated, self.current_info())
         move, run, jump = ACTIONS[a]
         if move:
             self._facing = move
@@ -397,10 +373,9 @@ class PlatformerEnv(GameEnv):
             self._terminated = True
         elif self.steps >= self.level.time_limit:
             self._truncated = True
-        self._obs = self.observation()
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), reward, self._terminated, self._truncated, self.current_info()
+        return self.observation(), reward, self._terminated, self._truncated, self.current_info()
 
     def current_info(self) -> dict:
         """The info of the current state (what ``step`` returns with it)."""
@@ -422,8 +397,12 @@ class PlatformerEnv(GameEnv):
         self._rising_before = self._vy < 0.0
         self._prev_y = self._y
         self._jump_input = jump
-        self._x, self._y, self._vx, self._vy, self._jumping = move_player(
-            self.space, self.player_body, self.player_shape, move, run, jump, self._on_ground, self._jumping
+        handles = self._handles
+        if handles is None or handles[0] is not self.space or handles[1] is not self.player_body:
+            handles = self._handles = (self.space, self.player_body, self.player_shape,
+                                       chipmunk.handles(self.space, self.player_body, self.player_shape))
+        self._x, self._y, self._vx, self._vy, self._jumping = step_player(
+            handles[3], move, run, jump, self._on_ground, self._jumping
         )
         self._on_ground = self._standing()
 
@@ -477,27 +456,31 @@ class PlatformerEnv(GameEnv):
         return reward
 
     def _update_enemies(self) -> float:
-        """Wake, walk and collide the enemies; finds the two nearest for the observation."""
-        enemies = self.enemies
+        """Wake, walk and collide the enemies (the walking ones in their order). Returns the reward."""
+        enemies, walking = self.enemies, self._walking
         x, y = self._x, self._y
         n = len(enemies)
         i = self._asleep_from
         while i < n and enemies[i][0] - x < ENEMY_WAKE:
             enemies[i][4] = WALKING
+            walking.append(enemies[i])
             i += 1
         self._asleep_from = i
+        if not walking:
+            return 0.0
         codes, pw = self._codes, self._pw
         step_dt = DT
         reward = 0.0
         prev_feet = self._prev_y + PLAYER_HH  # where the feet were before this step
-        stomped = False
-        for k in range(i):
-            e = enemies[k]
+        stomped = stopped = False
+        for e in walking:
             if e[4] != WALKING:
+                stopped = True
                 continue
             ex, ey, d = e[0], e[1], e[2]
             if ex < x - 2 * ENEMY_WAKE:
                 e[4] = GONE
+                stopped = True
                 continue
             nx = ex + d * e[3] * step_dt
             front = int((nx + d * ENEMY_HW) // TILE)
@@ -514,10 +497,12 @@ class PlatformerEnv(GameEnv):
                     e[5] = self.steps
                     self._stomps += 1
                     reward += STOMP_REWARD
-                    stomped = True
+                    stomped = stopped = True
                 elif not stomped:
                     self._dead = True
                     self._death = "enemy"
+        if stopped:
+            self._walking = [e for e in walking if e[4] == WALKING]
         if stomped:  # bounce; holding jump bounces as high as a jump, and holding it on keeps rising
             self._jumping = True
             self._vy = -(JUMP_SPEED if self._jump_input else BOUNCE_SPEED)
@@ -528,48 +513,53 @@ class PlatformerEnv(GameEnv):
     def observation(self) -> np.ndarray:
         """The observation of the current state (a new float32 array)."""
         x, y = self._x, self._y
-        row = int(y // TILE)
-        row = -1 if row < -1 else (ROWS + 1 if row > ROWS + 1 else row)
-        col = int(x // TILE)
-        col = -1 if col < -1 else (self.level.cols - 1 if col > self.level.cols - 1 else col)
-        base = (row + PAD_TOP) * self._pw + col + PAD_LEFT
-        codes = self._codes
-        pw = self._pw
-        b = base + WIN_ROWS[0] * pw + WIN_COLS[0]
-        w = len(WIN_COLS)
-        tiles = codes[b : b + w] + codes[b + pw : b + pw + w] + codes[b + 2 * pw : b + 2 * pw + w]
-        tiles += codes[b + 3 * pw : b + 3 * pw + w] + codes[b + 4 * pw : b + 4 * pw + w]
         vx = self._vx / RUN_SPEED
         vy = self._vy / MAX_FALL
         height = (ROWS * TILE - y - PLAYER_HH) / (ROWS * TILE)
+        obs = [
+            -1.0 if vx < -1.0 else (1.0 if vx > 1.0 else vx),
+            -1.0 if vy < -1.0 else (1.0 if vy > 1.0 else vy),
+            1.0 if self._on_ground else 0.0,
+            0.0 if height < 0.0 else (1.0 if height > 1.0 else height),
+            (x % TILE) / TILE,
+        ]
+        # the tile window, five rows of the code grid
+        row = int(y // TILE)
+        row = -1 if row < -1 else (ROWS + 1 if row > ROWS + 1 else row)
+        col = int(x // TILE)
+        last = self.level.cols - 1
+        col = -1 if col < -1 else (last if col > last else col)
+        codes, pw = self._codes, self._pw
+        b = (row + PAD_TOP + WIN_ROWS[0]) * pw + col + PAD_LEFT + WIN_COLS[0]
+        obs += codes[b : b + _W]
+        b += pw
+        obs += codes[b : b + _W]
+        b += pw
+        obs += codes[b : b + _W]
+        b += pw
+        obs += codes[b : b + _W]
+        b += pw
+        obs += codes[b : b + _W]
         # the two nearest walking enemies in view
-        d1 = d2 = math.inf
-        e1 = e2 = (0.0, 0.0, 0.0)
-        for k in range(self._asleep_from):
-            e = self.enemies[k]
-            if e[4] != WALKING:
-                continue
-            dx, dy = e[0] - x, e[1] - y
-            if -ENEMY_VIEW_X < dx < ENEMY_VIEW_X and -ENEMY_VIEW_Y < dy < ENEMY_VIEW_Y:
-                d = dx * dx + dy * dy
-                if d < d1:
-                    d2, e2 = d1, e1
-                    d1, e1 = d, (dx / ENEMY_VIEW_X, dy / ENEMY_VIEW_Y, 1.0)
-                elif d < d2:
-                    d2, e2 = d, (dx / ENEMY_VIEW_X, dy / ENEMY_VIEW_Y, 1.0)
-        return np.array(
-            [
-                -1.0 if vx < -1.0 else (1.0 if vx > 1.0 else vx),
-                -1.0 if vy < -1.0 else (1.0 if vy > 1.0 else vy),
-                1.0 if self._on_ground else 0.0,
-                0.0 if height < 0.0 else (1.0 if height > 1.0 else height),
-                (x % TILE) / TILE,
-                *tiles,
-                *e1,
-                *e2,
-            ],
-            dtype=np.float32,
-        )
+        if self._walking:
+            d1 = d2 = math.inf
+            e1 = e2 = _NO_ENEMY
+            for e in self._walking:
+                if e[4] != WALKING:  # stopped since the last step (by a tool writing its state)
+                    continue
+                dx, dy = e[0] - x, e[1] - y
+                if -ENEMY_VIEW_X < dx < ENEMY_VIEW_X and -ENEMY_VIEW_Y < dy < ENEMY_VIEW_Y:
+                    d = dx * dx + dy * dy
+                    if d < d1:
+                        d2, e2 = d1, e1
+                        d1, e1 = d, (dx / ENEMY_VIEW_X, dy / ENEMY_VIEW_Y, 1.0)
+                    elif d < d2:
+                        d2, e2 = d, (dx / ENEMY_VIEW_X, dy / ENEMY_VIEW_Y, 1.0)
+            obs += e1
+            obs += e2
+        else:
+            obs += _NO_ENEMIES
+        return np.array(obs, dtype=np.float32)
 
     # ------------------------------------------------------------------------------ drawing
     def _draw(self, canvas) -> None:
@@ -601,34 +591,3 @@ class PlatformerEnv(GameEnv):
         if self._flag:
             canvas.text("COURSE CLEAR!", (110, 100), 24)
 
-
-def tile_at(obs: np.ndarray, dr: int, dc: int) -> float:
-    """The tile-window entry ``dr`` rows below and ``dc`` columns ahead of the player's tile."""
-    return obs[I_TILES + (dr - WIN_ROWS[0]) * len(WIN_COLS) + dc - WIN_COLS[0]]
-
-
-def heuristic(obs: np.ndarray) -> int:
-    """A scripted player that reads only the observation.
-
-    It runs right. Standing, it jumps when a wall, a pit or spikes is within two tiles ahead or
-    an enemy is 1.25..3 tiles in front at its height or below ahead, and backs off from an
-    enemy closer than that. In the air it holds jump while rising only when a wall, a pit or an
-    enemy is ahead (else the jump stays a short hop).
-    """
-    enemies = [
-        (obs[k] * ENEMY_VIEW_X, obs[k + 1] * ENEMY_VIEW_Y) for k in (I_ENEMIES, I_ENEMIES + 3) if obs[k + 2] > 0.5
-    ]
-    if obs[2] < 0.5:  # in the air: hold jump while rising only to clear a wall, a pit or an enemy
-        high = any(tile_at(obs, dr, dc) == SOLID_CODE for dr in (-2, -1, 0) for dc in (1, 2, 3))
-        far = any(tile_at(obs, 1, dc) == DEADLY for dc in (0, 1, 2, 3))
-        enemy = any(0.0 < dx < 5 * TILE and -2 * TILE < dy < 5 * TILE for dx, dy in enemies)
-        return 4 if obs[1] < 0.0 and (high or far or enemy) else 3
-    wall = any(tile_at(obs, dr, dc) == SOLID_CODE for dr in (0, -1) for dc in (1, 2))
-    hazard = any(tile_at(obs, dr, dc) == DEADLY for dr in (0, 1) for dc in (1, 2))
-    enemy = False
-    for dx, dy in enemies:
-        if 0.0 < dx < 1.25 * TILE and abs(dy) < TILE:  # too close to jump over: back off
-            return 6
-        if 0.0 < dx < 3 * TILE and abs(dy) < TILE or -TILE < dx < 5 * TILE and TILE < dy < 5 * TILE:
-            enemy = True  # in front at the same height, or below ahead: jump (over or onto it)
-    return 4 if wall or hazard or enemy else 3

@@ -130,4 +130,4 @@ class PlatformerGenEnv(PlatformerEnv):
         self._reset_state(self.np_random)
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), self.current_info()
+        return self.observation(), self.current_info()

@@ -19,7 +19,7 @@ import pymunk
 from . import chipmunk
 from .level import ROWS, TILE, Level
 
-__all__ = ["build_space", "move_player"]
+__all__ = ["build_space", "move_player", "step_player"]
 
 DT = 1.0 / 30.0  # seconds per env step
 SUBSTEPS = 2  # pymunk steps per env step
@@ -34,12 +34,6 @@ ACCEL_AIR = 350.0  # px/s^2 steering in the air
 FRICTION = 600.0  # px/s^2 slowing down on the ground without input (or above the top speed)
 SKID = 1000.0  # px/s^2 turning around on the ground
 PLAYER_HW, PLAYER_HH = 6.0, 7.0  # half width and half height of the player's box
-
-
-def _approach(value: float, target: float, step: float) -> float:
-    if value < target:
-        return min(value + step, target)
-    return max(value - step, target)
 
 
 def build_space(level: Level) -> tuple[pymunk.Space, pymunk.Body, pymunk.Shape]:
@@ -70,35 +64,73 @@ def move_player(space: pymunk.Space, body: pymunk.Body, shape: pymunk.Shape, mov
     ``run`` and ``jump`` (0 or 1), from its ``on_ground`` and ``jumping`` (rising with jump held
     since take-off) at the start of the step.
 
-    Returns ``(x, y, vx, vy, jumping)`` after the step.
+    Returns ``(x, y, vx, vy, jumping)`` after the step. :func:`step_player` is the same step on
+    the objects' C handles (what the env calls, with the handles asked for once).
     """
-    # The hot loop calls Chipmunk directly (see the chipmunk module): the same functions
-    # pymunk's Body/Space properties call, without building a Vec2d per read (2x faster).
-    sp, bp, shp = chipmunk.handles(space, body, shape)
+    return step_player(chipmunk.handles(space, body, shape), move, run, jump, on_ground, jumping)
+
+
+# Per-substep constants of step_player: the same products move_player's arithmetic always made.
+_DT = DT / SUBSTEPS
+_INV_DT = 1.0 / _DT
+_SKID_DT, _AIR_DT, _GROUND_DT, _FRICTION_DT = SKID * _DT, ACCEL_AIR * _DT, ACCEL_GROUND * _DT, FRICTION * _DT
+_ZERO_DT = 0.0 * _DT
+_GRAVITY_DT, _GRAVITY_HELD_DT = GRAVITY * _DT, GRAVITY_HELD * _DT
+_velocity, _position, _set_force, _step = chipmunk.body_velocity, chipmunk.body_position, chipmunk.body_set_force, chipmunk.space_step
+_drop_contacts = chipmunk.drop_contacts
+
+
+def step_player(handles: tuple, move: int, run: int, jump: int, on_ground: bool,
+                jumping: bool) -> tuple[float, float, float, float, bool]:
+    """:func:`move_player` on ``handles`` (:func:`chipmunk.handles` of the space, body and shape).
+
+    The hot loop: it calls Chipmunk directly (see the chipmunk module), the same functions
+    pymunk's Body/Space properties call, without building a Vec2d per read. Each substep makes
+    the same float operations in the same order as ever (approaching a target speed is
+    ``min(v + a * dt, target)`` from below, ``max(v - a * dt, target)`` from above, the products
+    ``a * dt`` made once at import), so the trajectories are bit for bit the same.
+    """
+    sp, bp, shp = handles
     # Re-adding the player drops the cached contacts, so a step depends only on position and
     # velocity: a pickled copy (whose contacts pymunk rebuilds inexactly) continues identically.
-    chipmunk.drop_contacts(sp, shp)
+    _drop_contacts(sp, shp)
     target = move * (RUN_SPEED if run else WALK_SPEED)
-    dt = DT / SUBSTEPS
-    inv_dt = 1.0 / dt
+    if move:
+        # the acceleration * dt of the three cases: turning around, below the top speed, above it
+        skid, below, above = (_SKID_DT, _GROUND_DT, _FRICTION_DT) if on_ground else (_AIR_DT, _AIR_DT, _ZERO_DT)
+        top = abs(target)
     jump_now = bool(jump and on_ground)
     if jump_now:
         jumping = True
     elif jumping and not jump:
         jumping = False
     for _ in range(SUBSTEPS):
-        v = chipmunk.body_velocity(bp)
+        v = _velocity(bp)
         vx, vy = v.x, v.y
         if move:
             if vx * move < 0.0:
-                accel = SKID if on_ground else ACCEL_AIR
-            elif abs(vx) < abs(target):
-                accel = ACCEL_GROUND if on_ground else ACCEL_AIR
+                step = skid
+            elif abs(vx) < top:
+                step = below
             else:
-                accel = FRICTION if on_ground else 0.0
-            nvx = _approach(vx, target, accel * dt)
+                step = above
+            if vx < target:
+                nvx = vx + step
+                if nvx > target:
+                    nvx = target
+            else:
+                nvx = vx - step
+                if nvx < target:
+                    nvx = target
         elif on_ground:
-            nvx = _approach(vx, 0.0, FRICTION * dt)
+            if vx < 0.0:
+                nvx = vx + _FRICTION_DT
+                if nvx > 0.0:
+                    nvx = 0.0
+            else:
+                nvx = vx - _FRICTION_DT
+                if nvx < 0.0:
+                    nvx = 0.0
         else:
             nvx = vx
         if jump_now:
@@ -107,11 +139,11 @@ def move_player(space: pymunk.Space, body: pymunk.Body, shape: pymunk.Shape, mov
         else:
             if jumping and vy >= 0.0:
                 jumping = False
-            nvy = vy + (GRAVITY_HELD if jumping else GRAVITY) * dt
+            nvy = vy + (_GRAVITY_HELD_DT if jumping else _GRAVITY_DT)
             if nvy > MAX_FALL:
                 nvy = MAX_FALL
-        chipmunk.body_set_force(bp, ((nvx - vx) * inv_dt, (nvy - vy) * inv_dt))
-        chipmunk.space_step(sp, dt)
-    p = chipmunk.body_position(bp)
-    v = chipmunk.body_velocity(bp)
+        _set_force(bp, ((nvx - vx) * _INV_DT, (nvy - vy) * _INV_DT))
+        _step(sp, _DT)
+    p = _position(bp)
+    v = _velocity(bp)
     return p.x, p.y, v.x, v.y, jumping

@@ -16,12 +16,11 @@ from ggp_envs.platformer.env import (
     COIN_REWARD,
     DEATH_PENALTY,
     FLAG_REWARD,
-    I_ENEMIES,
     SQUASHED,
     TIME_PENALTY,
-    tile_at,
 )
 from ggp_envs.platformer.level import LEVELS, ROWS, TILE, load_level, parse_level
+from ggp_envs.platformer.observation import I_ENEMIES, tile_at
 
 GROUND_Y = 13 * TILE - 7.0  # the player's centre y standing on the ground rows of every level
 
