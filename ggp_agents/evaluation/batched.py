@@ -52,7 +52,7 @@ from ggp_agents.evaluation.core import EnvTask, EvalResult, EvaluationError, Fit
 from ggp_agents.evaluation.rollout import Episodes, activate_rows, argmax0, argmax_list, lockstep
 from ggp_agents.network import Network, NetworkRows, stack
 
-__all__ = ["BatchedBackend", "PER_ROW", "TAIL", "WIDTH"]
+__all__ = ["BatchedBackend", "PER_ROW", "SLOTS", "TAIL", "WIDTH"]
 
 #: Episodes left at which the vector phase hands the survivors to single envs (see the module
 #: docstring): one vector step costs about as much as this many episodes stepped one by one in
@@ -69,6 +69,11 @@ WIDTH = 4096
 #: Rows on single envs at or below which plain-Python network passes are cheaper than one
 #: batched pass (the same floats either way).
 PER_ROW = 16
+
+#: Single envs an env without a vector form plays a generation on, each playing one queued
+#: episode after another (measured on the platformer, benchmarks/RESULTS.md: a step of one of
+#: 450 pymunk envs stepped in turn costs about 3x one of 32, as their memory outgrows the cache).
+SLOTS = 32
 
 
 class BatchedBackend:
@@ -88,6 +93,7 @@ class BatchedBackend:
         if width is not None and (isinstance(width, bool) or not isinstance(width, (int, np.integer)) or width < 1):
             raise ValueError(f"invalid width={width!r}: expected an integer >= 1, or None for the default ({WIDTH})")
         self.width = WIDTH if width is None else int(width)
+        self.slots = SLOTS
         self.task = task
         self.env, self.adapter = task.make()
         self._where = task.env_id if self.env.spec is None else self.env.spec.id
@@ -156,6 +162,8 @@ class BatchedBackend:
             )
         if self.vectorized:
             rows, envs, obs, totals, elapsed, states = self._run_vector(gen, batch)
+        elif a.discrete and gen.N > PER_ROW:
+            rows, envs, obs, totals, elapsed, states = self._run_slots(gen, batch)
         else:
             rows = list(range(gen.N))
             envs = self._single_envs(gen.N)
@@ -236,6 +244,59 @@ class BatchedBackend:
             at = live if computed is None else np.searchsorted(computed, live)
             states = [batch.row_state(S[:, j], p) for j, p in zip(at.tolist(), network_of[episode[live]].tolist())]
         return episode[live].tolist(), singles, list(obs[live]), totals[live].tolist(), elapsed, states
+
+    def _run_slots(self, gen: Episodes, batch):
+        """Envs without a vector form: play every episode on ``min(N, slots)`` single envs, each
+        starting the next queued episode when its own ends, one batched network pass over the
+        slots per step, until the queue is empty and at most :data:`PER_ROW` are left; those go on
+        in :meth:`_run_singles`. (Hundreds of envs stepped in turn are slower per step than a few
+        dozen: each keeps its own memory, a pymunk space for the platformer, and the cache does not
+        hold them all; see :data:`SLOTS`.)"""
+        N, adapter, fitness_key, where = gen.N, self.adapter, self.task.fitness_key, self._where
+        W = min(N, self.slots)
+        envs = self._single_envs(W)
+        steppers = [env.unwrapped.step if self._unwrap else env.step for env in envs]
+        limit, start, flat, encode = self._limit, adapter.start, adapter.flat_box, adapter.encode
+        seed_of, network_of = gen.seed_of, gen.network_of
+        obs = [env.reset(seed=seed_of[j])[0] for j, env in enumerate(envs)]
+        X = np.empty((W, adapter.n_inputs))  # slot j's observation as encode gives it (float32 -> float64 is exact)
+        for j, o in enumerate(obs):
+            X[j] = o if flat and type(o) is np.ndarray and o.ndim == 1 else encode(o)
+        episode = list(range(W))  # the episode (row of gen) each slot plays
+        queued = W
+        rows = NetworkRows(batch, network_of[:W])
+        S = rows.initial_state()  # recurrent networks' states, a column per slot; None if feed-forward
+        totals, elapsed = [0.0] * W, [0] * W
+        live = list(range(W))
+        while live and (queued < N or len(live) > PER_ROW):
+            actions = (argmax0(rows.activate_columns(X.T, S)) + start).tolist()
+            keep, new = [], []
+            for j in live:
+                o, reward, terminated, truncated, info = steppers[j](actions[j])
+                totals[j] += float(reward)
+                elapsed[j] += 1
+                if limit is not None and elapsed[j] >= limit:
+                    truncated = True  # as TimeLimit
+                if terminated or truncated:
+                    gen.fitness[episode[j]] = episode_fitness(totals[j], info, fitness_key, where)
+                    if queued == N:
+                        continue
+                    episode[j], totals[j], elapsed[j] = queued, 0.0, 0
+                    o = envs[j].reset(seed=seed_of[queued])[0]
+                    queued += 1
+                    new.append(j)
+                obs[j] = o
+                X[j] = o if flat and type(o) is np.ndarray and o.ndim == 1 else encode(o)
+                keep.append(j)
+            gen.steps += len(live)
+            if new:
+                rows.assign(new, network_of[[episode[j] for j in new]])
+                if S is not None:
+                    S[:, new] = 0.0  # a new episode's state
+            live = keep
+        states = None if S is None else [batch.row_state(S[:, j], network_of[episode[j]]) for j in live]
+        return ([episode[j] for j in live], [envs[j] for j in live], [obs[j] for j in live],
+                [totals[j] for j in live], [elapsed[j] for j in live], states)
 
     def _run_singles(self, gen: Episodes, batch, rows: list[int], envs: list, obs: list, totals, elapsed, states) -> None:
         """Play ``rows`` to their ends on their single envs ``envs`` from ``obs``, on the lockstep core.

@@ -259,7 +259,7 @@ class PlatformerEnv(GameEnv):
     def _build_space(self) -> None:
         """A new pymunk space of the level with the player in it (:func:`physics.build_space`)."""
         self.space, self.player_body, self.player_shape = build_space(self.level)
-        self._handles = None  # their C handles, asked for on the first step (_physics)
+        self._handles = None  # their C handles, asked for on the first step
 
     def __getstate__(self) -> dict:  # C handles are not copied: a copy asks for its own
         state = dict(self.__dict__)
@@ -286,6 +286,7 @@ class PlatformerEnv(GameEnv):
         self._flag_x = lv.flag[1] * TILE + TILE / 2
         self._best_x = self._x
         self._codes = list(self._start_codes)
+        self._window_at = None  # the first cell of the tile window last observed (None: to be read again)
         self._items = dict(self._start_items)
         self._blocks = set(self._start_blocks)
         self.enemies = []  # [x, y, direction, speed, state, squash step]
@@ -349,9 +350,18 @@ class PlatformerEnv(GameEnv):
         move, run, jump = ACTIONS[a]
         if move:
             self._facing = move
-        self._physics(move, run, jump)
+        # the physics (physics.move_player), on the C handles of the space, asked for once
+        self._rising_before = self._vy < 0.0
+        self._prev_y = self._y
+        self._jump_input = jump
+        handles = self._handles
+        if handles is None or handles[0] is not self.space or handles[1] is not self.player_body:
+            handles = self._handles = (self.space, self.player_body, self.player_shape,
+                                       chipmunk.handles(self.space, self.player_body, self.player_shape))
+        x, y, self._vx, self._vy, self._jumping = step_player(handles[3], move, run, jump, self._on_ground, self._jumping)
+        self._x, self._y = x, y
+        self._on_ground = self._standing()
         reward = 0.0
-        x, y = self._x, self._y
         reward += self._touch_items_and_blocks()
         reward += self._update_enemies()
         if x > self._best_x:
@@ -392,20 +402,6 @@ class PlatformerEnv(GameEnv):
         }
 
     # -------------------------------------------------------------------------------- rules
-    def _physics(self, move: int, run: int, jump: int) -> None:
-        """Move the player through the pymunk space for one env step (:func:`physics.move_player`)."""
-        self._rising_before = self._vy < 0.0
-        self._prev_y = self._y
-        self._jump_input = jump
-        handles = self._handles
-        if handles is None or handles[0] is not self.space or handles[1] is not self.player_body:
-            handles = self._handles = (self.space, self.player_body, self.player_shape,
-                                       chipmunk.handles(self.space, self.player_body, self.player_shape))
-        self._x, self._y, self._vx, self._vy, self._jumping = step_player(
-            handles[3], move, run, jump, self._on_ground, self._jumping
-        )
-        self._on_ground = self._standing()
-
     def _standing(self) -> bool:
         """Whether the player's feet rest on a solid tile (tile test, a little under the feet)."""
         if self._vy < -1.0:
@@ -440,6 +436,7 @@ class PlatformerEnv(GameEnv):
                 if kind == "o":
                     del items[key]
                     self._codes[key] = self._bare_codes[key]
+                    self._window_at = None
                     self._coins += 1
                     reward += COIN_REWARD
                 elif y + PLAYER_HH > (key // pw - PAD_TOP) * TILE + TILE / 2:  # spikes: the lower half
@@ -529,17 +526,14 @@ class PlatformerEnv(GameEnv):
         col = int(x // TILE)
         last = self.level.cols - 1
         col = -1 if col < -1 else (last if col > last else col)
-        codes, pw = self._codes, self._pw
-        b = (row + PAD_TOP + WIN_ROWS[0]) * pw + col + PAD_LEFT + WIN_COLS[0]
-        obs += codes[b : b + _W]
-        b += pw
-        obs += codes[b : b + _W]
-        b += pw
-        obs += codes[b : b + _W]
-        b += pw
-        obs += codes[b : b + _W]
-        b += pw
-        obs += codes[b : b + _W]
+        b = (row + PAD_TOP + WIN_ROWS[0]) * self._pw + col + PAD_LEFT + WIN_COLS[0]
+        if b != self._window_at:  # the window moved (or a code in the grid changed: _window_at = None)
+            codes, pw = self._codes, self._pw
+            window = codes[b : b + _W]
+            for k in range(1, len(WIN_ROWS)):
+                window += codes[b + k * pw : b + k * pw + _W]
+            self._window, self._window_at = window, b
+        obs += self._window
         # the two nearest walking enemies in view
         if self._walking:
             d1 = d2 = math.inf

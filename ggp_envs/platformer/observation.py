@@ -29,7 +29,6 @@ OBS_NAMES = (
     + tuple(f"enemy{k}_{what}" for k in (1, 2) for what in ("dx", "dy", "present"))
 )
 N_TILES = len(WIN_ROWS) * len(WIN_COLS)
-assert len(WIN_ROWS) == 5, "PlatformerEnv.observation() slices exactly five window rows"
 I_TILES = 5  # index of the first tile entry
 I_ENEMIES = I_TILES + N_TILES
 

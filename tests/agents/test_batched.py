@@ -18,7 +18,7 @@ from ggp_agents.cne import CNE, CNEConfig
 from ggp_agents.envs import exact_vector_class
 from ggp_agents.evaluation import EnvTask, FitnessKeyError, SerialBackend
 from ggp_agents.evaluation.backends import make_backend
-from ggp_agents.evaluation.batched import TAIL, BatchedBackend
+from ggp_agents.evaluation.batched import SLOTS, TAIL, BatchedBackend
 from ggp_agents.neat import NEAT, NEATConfig
 from ggp_agents.network import Network, stack
 from ggp_agents.training import generation_seeds
@@ -167,6 +167,25 @@ def test_full_occupancy_slots_give_the_serial_fitnesses_and_steps(env_id, algori
     # queue; the fitnesses must not depend on the slot (CartPole: the single envs, no slots).
     backend = assert_same_evaluations(EnvTask(env_id, ENVS[env_id]), algorithm, width=7)
     assert backend.width == 7
+
+
+@pytest.mark.parametrize("slots", [1, 7, SLOTS])
+@pytest.mark.parametrize("env_id", ["ggp/Platformer-v0", "CartPole-v1"])
+def test_envs_without_a_vector_form_queue_their_episodes_on_slots_and_give_the_serial_fitnesses(env_id, slots):
+    # A short time limit: episodes end mid-queue, by the limit and by the game, and the last
+    # PER_ROW go on with plain-Python passes.
+    task = EnvTask(env_id, {"max_episode_steps": 120})
+    serial, batched = SerialBackend(task), BatchedBackend(task)
+    batched.slots = slots
+    a = serial.adapter
+    try:
+        for g, networks in enumerate(evolved_populations("neat", a.n_inputs, a.n_outputs, generations=2, pop_size=25)):
+            seeds = generation_seeds(5, g, 2)
+            expected, got = serial.evaluate(networks, seeds), batched.evaluate(networks, seeds)
+            assert got.fitnesses.tobytes() == expected.fitnesses.tobytes() and got.steps == expected.steps
+    finally:
+        serial.close()
+        batched.close()
 
 
 @pytest.mark.parametrize("tail", [0, TAIL])

@@ -119,16 +119,21 @@ def test_every_backend_gives_the_serial_fitnesses_for_recurrent_networks(env_id,
         serial.close()
 
 
-@pytest.mark.parametrize("env_id", ["ggp/FlappyBird-v0", "ggp/Snake-v0"])
+SLOT_ENVS = {"ggp/FlappyBird-v0": {}, "ggp/Snake-v0": {"grid_size": 8}, "CartPole-v1": {},
+             "ggp/Platformer-v0": {"max_episode_steps": 150}}
+
+
+@pytest.mark.parametrize("env_id", list(SLOT_ENVS))
 def test_a_slots_recurrent_state_starts_over_with_each_queued_episode(env_id):
-    # 5 slots for 48 episodes: each slot's state must be reset when its next episode starts
-    # (a state carried over from the slot's previous episode changes the fitnesses).
-    task = EnvTask(env_id, {"grid_size": 8} if "Snake" in env_id else {})
+    # 5 slots for 48 episodes (of a vector env, or single envs for an env without a vector
+    # form): each slot's state must be reset when its next episode starts (a state carried
+    # over from the slot's previous episode changes the fitnesses).
+    task = EnvTask(env_id, SLOT_ENVS[env_id])
     serial = SerialBackend(task)
     nets = recurrent_population(serial.adapter.n_inputs, serial.adapter.n_outputs)
     assert sum(n.is_recurrent for n in nets) >= len(nets) // 2
     other = make_backend("batched", task)
-    other.width, other.tail = 5, 0
+    other.width, other.tail, other.slots = 5, 0, 5
     try:
         seeds = generation_seeds(3, 1, 2)
         a, b = serial.evaluate(nets, seeds), other.evaluate(nets, seeds)
