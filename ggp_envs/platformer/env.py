@@ -64,6 +64,7 @@ ACTIONS = ((0, 0, 0), (1, 0, 0), (1, 0, 1), (1, 1, 0), (1, 1, 1), (0, 0, 1), (-1
 
 ASLEEP, WALKING, SQUASHED, GONE = 0, 1, 2, 3  # enemy states
 
+_N_ACTIONS = len(ACTIONS)
 _W = len(WIN_COLS)  # width of the tile window
 _NO_ENEMY = (0.0, 0.0, 0.0)  # an enemy slot of the observation with no enemy in it
 _NO_ENEMIES = _NO_ENEMY + _NO_ENEMY
@@ -344,7 +345,7 @@ class PlatformerEnv(GameEnv):
         return self.observation(), self.current_info()
 
     def step(self, action):
-        a = self._action_index(action)
+        a = action if type(action) is int and 0 <= action < _N_ACTIONS else self._action_index(action)
         if self._terminated or self._truncated:
             return self._finished_step(self.observation(), self._terminated, self._truncated, self.current_info())
         move, run, jump = ACTIONS[a]
