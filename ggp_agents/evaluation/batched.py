@@ -22,12 +22,20 @@ bit. For a generation of P networks and K seeds it plays all P * K episodes at o
 2. **Single envs**, on the lockstep core (:func:`~ggp_agents.evaluation.rollout.lockstep`). A
    vector env costs about the same per step whether 450 or 5 of its sub-envs are still playing,
    so when at most ``tail`` episodes are left each goes on in a single env of its own, given the
-   sub-env's whole state by ``GameVectorEnv.export`` (random generator included). Envs without
-   a vector form play here from the start: P * K envs made with ``gym.make`` (kept between
-   generations), stepped only while their episode lasts. One batched network pass per step
-   while more than :data:`PER_ROW` rows play, plain-Python passes
+   sub-env's whole state by ``GameVectorEnv.export`` (random generator included). One batched
+   network pass per step while more than :data:`PER_ROW` rows play, plain-Python passes
    (:func:`~ggp_agents.evaluation.rollout.activate_rows`) below; envs whose wrappers are only
    ``gym.make``'s checks and time limit are stepped unwrapped, the time limit counted by the core.
+3. **Slots of single envs** (envs without a vector form and a Discrete action space, more than
+   :data:`PER_ROW` episodes). The P * K episodes queue for :data:`SLOTS` single envs made with
+   ``gym.make`` (kept between generations), as in the vector phase: slot ``j`` plays one episode
+   after another (``reset(seed=...)`` of the next queued one), each step one batched pass over
+   the slots (:class:`~ggp_agents.network.NetworkRows`, a new episode rewrites its slot's
+   column) and one step of each live slot's env; the last :data:`PER_ROW` episodes go on in
+   phase 2. Not P * K envs at once: each env keeps memory of its own (a pymunk space for the
+   platformer), and stepped in turn hundreds of them outgrow the cache (a platformer step costs
+   about 3x more among 450 envs than among 32). Other envs without a vector form play phase 2
+   from the start.
 
 Why the fitnesses are exactly the serial ones: the vector env reproduces the single env bit for
 bit (parity-tested in ``ggp_envs``); observations are the same float32 values, read as float64
