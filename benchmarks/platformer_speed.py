@@ -17,8 +17,9 @@ median of ``--repeats``.
   its elapsed seconds at the last generation (ask, compile, evaluate, tell, checkpoints; the
   held-out run after the loop is left out). ``process`` uses ``--workers`` workers.
 
-The table gives each run's steps/s for both trees, new / old, and new / old serial (the issue's
-"today": training on the serial backend). The last line says whether every run's per-generation
+The table gives each run's median steps/s for both trees, new / old, and new / old serial (the
+issue's "today": training on the serial backend), each ratio the median of the ratios measured
+within one repeat. The last line says whether every run's per-generation
 fitnesses (best and mean) were identical across trees and backends (same seed, same result).
 """
 
@@ -120,15 +121,20 @@ def main(argv=None) -> None:
         subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(old_dir)], capture_output=True)
 
     med = {key: statistics.median(x["steps_per_s"] for x in xs) for key, xs in results.items()}
-    today = med.get(("old", "train:serial"))
+
+    def paired(run: str, base: str) -> float:
+        """The median over repeats of new ``run`` / old ``base`` measured in the same repeat."""
+        return statistics.median(n["steps_per_s"] / o["steps_per_s"] for n, o in zip(results["new", run], results["old", base]))
+
     print(f"\nbaseline {args.baseline} vs the working tree; median of {args.repeats}; {args.generations} generations "
-          f"of NEAT (default config, seed 0); env: {args.steps:,} random steps; process: {args.workers} workers\n")
+          f"of NEAT (default config, seed 0); env: {args.steps:,} random steps; process: {args.workers} workers; "
+          "ratios: the median of the ratios within each repeat\n")
     print("| run | old steps/s | new steps/s | new / old | new / old serial training |")
     print("|---|---:|---:|---:|---:|")
     for run in runs:
         name = "env alone" if run == "env" else f"training, {run.split(':')[1]}"
-        vs_today = f"{med['new', run] / today:.2f}x" if today and run != "env" else ""
-        print(f"| {name} | {med['old', run]:,.0f} | {med['new', run]:,.0f} | {med['new', run] / med['old', run]:.2f}x | {vs_today} |")
+        vs_today = f"{paired(run, 'train:serial'):.2f}x" if "train:serial" in runs and run != "env" else ""
+        print(f"| {name} | {med['old', run]:,.0f} | {med['new', run]:,.0f} | {paired(run, run):.2f}x | {vs_today} |")
     fitness = {json.dumps(x["fitness"]) for (tree, run), xs in results.items() if run != "env" for x in xs}
     print(f"\nper-generation fitnesses identical across trees, backends and repeats: {'yes' if len(fitness) == 1 else 'NO'}")
 
