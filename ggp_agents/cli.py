@@ -239,7 +239,7 @@ def _algorithm_config(algorithm: str, path: str | None, pop_size: int | None):
 #: The TrainConfig fields ``ggp train`` sets, and their options.
 _FLAGS = {
     "algorithm": "--algo", "generations": "--generations", "episodes": "--episodes", "seed": "--seed",
-    "workers": "--workers", "backend": "--backend", "address": "--address", "time_limit": "--time-limit",
+    "workers": "--workers", "backend": "--backend", "address": "--address", "worker_timeout": "--worker-timeout", "time_limit": "--time-limit",
     "fitness_threshold": "--threshold", "fitness_key": "--fitness-key", "heldout_episodes": "--heldout-episodes",
     "validation_episodes": "--validation-episodes", "validation_top": "--validation-top", "confirmation_episodes": "--confirmation-episodes",
     "checkpoint_every": "--checkpoint-every", "keep_checkpoints": "--keep-checkpoints",
@@ -570,6 +570,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_setting(p, "workers", "N", type=int)
     _add_setting(p, "backend", choices=BACKENDS)
     _add_setting(p, "address", "ADDR")
+    _add_setting(p, "worker_timeout", "SECONDS", type=float)
     _add_setting(p, "time_limit", "SECONDS", type=float)
     _add_setting(p, "fitness_threshold", "F", type=float)
     _add_setting(p, "fitness_key", "KEY")

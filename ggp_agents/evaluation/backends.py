@@ -17,20 +17,33 @@ A backend may keep state of its own (self-play's hall of fame): then it also has
 >>> backend = make_backend("process", EnvTask("CartPole-v1"), workers=2)   # doctest: +SKIP
 >>> result = backend.evaluate(networks, seeds=[1, 2, 3])                   # doctest: +SKIP
 >>> backend.close()                                                        # doctest: +SKIP
+
+**What ``auto`` picks** (:func:`resolve_backend_name`; measured in benchmarks/RESULTS.md,
+"Every core"): self-play for a two-player id; ``batched`` where the env has an exact vector form
+(a generation's lockstep costs about the same per step on any share of it, so splitting it over
+workers gained at most 1.2x of CPU time at two workers); for an env without one, ``process``
+with one worker per spare CPU when there are at least two (:func:`spare_cpus`: the CPUs this
+process may use, less the load of other processes) and a fresh worker process knows the env id
+(one of ggp's, a Gymnasium built-in, a ``"module:Id"`` id), else ``batched`` (its single envs in
+lockstep with one network pass per step: 1.4-1.8x the serial loop on CartPole-v1, as fast on
+the platformer). Every backend gives the same results, so the choice changes only the speed.
 """
 
 from __future__ import annotations
 
+import os
 from typing import Protocol
+
+import gymnasium as gym
 
 from ggp_agents.evaluation.batched import BatchedBackend
 from ggp_agents.evaluation.core import EnvTask, EvalResult
-from ggp_agents.evaluation.parallel import ProcessBackend, RayBackend, check_workers
+from ggp_agents.evaluation.parallel import ProcessBackend, RayBackend, check_timeout, check_workers
 from ggp_agents.evaluation.serial import SerialBackend
 from ggp_agents.network import Network
 from ggp_agents.selfplay.backend import SelfPlayBackend
 
-__all__ = ["BACKENDS", "CHOICES", "Backend", "make_backend", "resolve_backend_name"]
+__all__ = ["BACKENDS", "CHOICES", "Backend", "auto_workers", "make_backend", "resolve_backend_name", "spare_cpus"]
 
 #: Backend names :func:`make_backend` builds.
 BACKENDS = ("serial", "process", "ray", "batched")
@@ -48,9 +61,38 @@ class Backend(Protocol):
     def close(self) -> None: ...
 
 
+def spare_cpus() -> int:
+    """The CPUs this process may run on (its affinity) less the other processes' load (the
+    1-minute load average, this process counted out), at least 1."""
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    try:
+        others = max(0.0, os.getloadavg()[0] - 1.0)
+    except (AttributeError, OSError):  # no load average (Windows)
+        others = 0.0
+    return max(1, int(usable - others + 0.5))
+
+
+def _fresh_process_knows(task: EnvTask) -> bool:
+    """Whether a worker started from a fresh interpreter can make the env by its id."""
+    if ":" in task.env.make_id:
+        return True  # "module:Id": the worker imports the module
+    entry = getattr(gym.spec(task.env.make_id), "entry_point", None)
+    return isinstance(entry, str) and entry.split(":")[0].startswith(("ggp_envs.", "gymnasium."))
+
+
+def auto_workers(task: EnvTask) -> int | None:
+    """The process pool's size ``auto`` picks for ``task`` (see the module docstring), or None
+    where it picks a single-process backend."""
+    if task.env.two_player or task.env.vector or not _fresh_process_knows(task):
+        return None
+    spare = spare_cpus()
+    return spare if spare >= 2 else None
+
+
 def resolve_backend_name(name: str, task: EnvTask) -> str:
     """The backend ``name`` stands for on ``task``: ``"auto"`` is ``"selfplay"`` for a two-player
-    id, ``"batched"`` where the env has an exact vector form, else ``"serial"``."""
+    id, ``"process"`` where :func:`auto_workers` gives a pool, else ``"batched"`` (see the module
+    docstring)."""
     if name not in CHOICES:
         raise ValueError(f"unknown backend {name!r}: expected one of {', '.join(CHOICES)}")
     if task.env.two_player:
@@ -58,19 +100,26 @@ def resolve_backend_name(name: str, task: EnvTask) -> str:
             raise ValueError(f"self-play ({task.env_id}) evaluates serially: use backend='serial', not {name!r}")
         return "selfplay"
     if name == "auto":
-        return "batched" if task.env.vector else "serial"
+        return "process" if auto_workers(task) else "batched"
     return name
 
 
-def make_backend(name: str, task: EnvTask, workers: int | None = None, address: str | None = None) -> Backend:
+def make_backend(
+    name: str, task: EnvTask, workers: int | None = None, address: str | None = None, timeout: float | None = None
+) -> Backend:
     """The backend called ``name`` (one of :data:`CHOICES`) for ``task``.
 
-    ``workers`` is the number of worker processes or Ray actors (None: every CPU); ``address``
-    is the Ray cluster to connect to (``"auto"``, ``"HOST:PORT"``; None: a local instance).
-    A two-player id's task gets the self-play backend.
+    ``workers`` is the number of worker processes or Ray actors (None: every CPU; for ``auto``,
+    every spare one); ``address`` is the Ray cluster to connect to (``"auto"``, ``"HOST:PORT"``;
+    None: a local instance); ``timeout`` the seconds a process worker or Ray actor may spend on
+    its share of a generation before it is replaced (None: no limit; the other backends run in
+    this process and ignore it). A two-player id's task gets the self-play backend.
     """
     resolved = resolve_backend_name(name, task)
     workers = check_workers(workers)
+    timeout = check_timeout(timeout)
+    if name == "auto" and resolved == "process" and workers is None:
+        workers = auto_workers(task)
     if address is not None and resolved != "ray":
         raise ValueError(f"address={address!r} is for the ray backend only, not {name!r}")
     if resolved == "selfplay":
@@ -78,7 +127,7 @@ def make_backend(name: str, task: EnvTask, workers: int | None = None, address: 
     if resolved == "serial":
         return SerialBackend(task)
     if resolved == "process":
-        return ProcessBackend(task, workers)
+        return ProcessBackend(task, workers, timeout=timeout)
     if resolved == "batched":
         return BatchedBackend(task, workers)
-    return RayBackend(task, workers, address)
+    return RayBackend(task, workers, address, timeout=timeout)

@@ -30,10 +30,16 @@ class TrainConfig(Config):
     fitness_key: str | None = option(None, "use info[key] at the end of an episode as its fitness instead of the return")
     time_limit: float | None = option(None, "stop after this many seconds of training (None: no limit)", low=0.0, low_open=True)
     backend: str = option(
-        "auto", "where candidates are evaluated ('auto': batched where the env has an exact vector form, else serial)", choices=CHOICES
+        "auto", "where candidates are evaluated ('auto': batched where the env has an exact vector form, else process on "
+        "the spare CPUs if there are two or more, else batched)", choices=CHOICES
     )
     workers: int | None = option(None, "worker processes or actors for process and ray (None: every CPU)", low=1)
     address: str | None = option(None, "Ray cluster address for the ray backend ('auto', 'HOST:PORT'; None: a local instance)")
+    worker_timeout: float | None = option(
+        None, "seconds a process worker or Ray actor may spend on its share of a generation; past it the worker is "
+        "replaced and its candidates retried alone, and one that times out again is an error naming the env and the "
+        "candidate (None: no limit)", low=0.0, low_open=True,
+    )
     heldout_episodes: int = option(20, "episodes on fresh seeds to evaluate the champion at the end", low=0)
     validation_episodes: int = option(
         5, "episodes on validation seeds the champion is chosen on (0: the best by training fitness, the first to reach it)", low=0,

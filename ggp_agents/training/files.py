@@ -60,7 +60,7 @@ CHECKPOINT_VERSION = 2
 CHECKPOINT_VERSIONS = (1, 2)
 #: The settings resume may change, and where candidates are evaluated (every backend gives the same
 #: result): left out of the config hash.
-NOT_HASHED = ("generations", "time_limit", "fitness_threshold", "backend", "workers", "address")
+NOT_HASHED = ("generations", "time_limit", "fitness_threshold", "backend", "workers", "address", "worker_timeout")
 
 _CHECKPOINT_NAME = re.compile(r"checkpoint-(\d{6})\.json")
 _HEAD_RUN_ID = re.compile(r'"run_id": (null|"([^"\\]*)")')

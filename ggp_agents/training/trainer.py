@@ -260,7 +260,7 @@ class _Run:
 
     def loop(self) -> TrainResult:
         cfg, strategy = self.cfg, self.strategy
-        backend = self.backend = make_backend(cfg.backend, self.task, workers=cfg.workers, address=cfg.address)
+        backend = self.backend = make_backend(cfg.backend, self.task, workers=cfg.workers, address=cfg.address, timeout=cfg.worker_timeout)
         if self._backend_state is not None and hasattr(backend, "load_state_dict"):
             backend.load_state_dict(self._backend_state)
         self.snapshot()

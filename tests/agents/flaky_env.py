@@ -9,6 +9,7 @@ in ``code_search_path``).
 from __future__ import annotations
 
 import os
+import time
 
 import gymnasium as gym
 import numpy as np
@@ -29,7 +30,8 @@ class FlakyEnv(gym.Env):
 
     Arguments:
         failure: ``"none"``, ``"raise"`` (``step`` raises RuntimeError) or ``"exit"``
-            (``os._exit(3)``: the process dies without a word) when action 2 is taken;
+            (``os._exit(3)``: the process dies without a word) or ``"hang"`` (``step`` never
+            returns) when action 2 is taken;
             ``"exit_on_make"``: the process dies as the env is made.
         once: a file path; if given, the failure happens only while that file does not exist,
             and the file is created just before failing, so a retry succeeds.
@@ -37,8 +39,8 @@ class FlakyEnv(gym.Env):
     """
 
     def __init__(self, failure: str = "none", once: str | None = None, length: int = 5):
-        if failure not in ("none", "raise", "exit", "exit_on_make"):
-            raise ValueError(f"invalid failure={failure!r}: expected 'none', 'raise', 'exit' or 'exit_on_make'")
+        if failure not in ("none", "raise", "exit", "hang", "exit_on_make"):
+            raise ValueError(f"invalid failure={failure!r}: expected 'none', 'raise', 'exit', 'hang' or 'exit_on_make'")
         if failure == "exit_on_make":
             os._exit(4)
         self.failure, self.once, self.length = failure, once, length
@@ -55,12 +57,15 @@ class FlakyEnv(gym.Env):
 
     def step(self, action):
         action = int(action)
-        if action == POISON and self.failure in ("raise", "exit"):
+        if action == POISON and self.failure in ("raise", "exit", "hang"):
             if self.once is None or not os.path.exists(self.once):
                 if self.once is not None:
                     open(self.once, "w").close()
                 if self.failure == "raise":
                     raise RuntimeError("flaky env: poisoned action")
+                if self.failure == "hang":
+                    while True:
+                        time.sleep(60)
                 os._exit(3)
         reward = float(self._obs[0]) * (action + 1)
         self._t += 1

@@ -333,28 +333,155 @@ def test_missing_fitness_key_is_the_same_setting_error_on_every_backend(name):
         backend.close()
 
 
-def test_workers_run_their_chunk_batched_where_the_env_has_an_exact_vector_form():
+@pytest.mark.parametrize("env_id", ["ggp/FlappyBird-v0", "CartPole-v1"])
+def test_workers_run_their_chunk_batched_with_the_serial_fitnesses(env_id):
     from ggp_agents.evaluation.parallel import Evaluator
 
-    neat = NEAT(NEATConfig(pop_size=12), 8, 2, seed=1)
+    task = EnvTask(env_id)
+    env, adapter = task.make()
+    neat = NEAT(NEATConfig(pop_size=12), adapter.n_inputs, adapter.n_outputs, seed=1)
     networks = [neat.network(g) for g in neat.ask()]
-    flappy, cartpole = Evaluator(EnvTask("ggp/FlappyBird-v0")), Evaluator(EnvTask("CartPole-v1"))
+    evaluator = Evaluator(task)
     try:
-        assert flappy.batched is not None and cartpole.batched is None
-        status, fitnesses, steps = flappy.evaluate(0, networks, [3, 4])
-        expected = [evaluate_candidate(flappy.serial.env, flappy.serial.adapter, n, [3, 4]) for n in networks]
+        assert evaluator.batched is not None  # a vector env, or single envs in lockstep
+        status, fitnesses, steps = evaluator.evaluate(tuple(range(0, 24, 2)), networks, [3, 4])
+        expected = [evaluate_candidate(env, adapter, n, [3, 4]) for n in networks]
         assert status == "ok" and fitnesses == [f for f, _ in expected] and steps == sum(n for _, n in expected)
     finally:
-        flappy.close()
-        cartpole.close()
+        evaluator.close()
+        env.close()
 
 
-def test_workers_get_one_chunk_each_where_they_batch_it_else_four():
+def test_a_worker_whose_batched_chunk_fails_names_the_candidate_by_its_index_in_the_generation():
+    from ggp_agents.evaluation.parallel import Evaluator
+
+    evaluator = Evaluator(EnvTask(flaky_env.TASK_ID, {"failure": "raise"}))
+    try:
+        status, message = evaluator.evaluate((1, 4, POISONED, 10), _flaky_networks()[1::3], SEEDS)
+        assert status == "failed" and _names_candidate(message, POISONED), message
+    finally:
+        evaluator.close()
+
+
+def test_chunks_are_dealt_so_each_gets_a_share_of_every_part_of_the_population():
     from ggp_agents.evaluation.parallel import chunks, chunks_per_worker
 
     assert chunks_per_worker(EnvTask("ggp/Snake-v0")) == 1
     assert chunks_per_worker(EnvTask("CartPole-v1")) == 4
     with pytest.raises(ValueError, match="unknown env id 'NoSuchEnv-v0'"):  # resolved once, when the task is made
         EnvTask("NoSuchEnv-v0")
-    assert list(chunks(150, 2, 1)) == [(0, 75, False), (75, 150, False)]
-    assert len(chunks(150, 2, 4)) == 8 and sum(b - a for a, b, _ in chunks(150, 2, 4)) == 150
+    assert list(chunks(10, 2, 1)) == [((0, 2, 4, 6, 8), False), ((1, 3, 5, 7, 9), False)]
+    for n, workers, per in [(150, 2, 4), (7, 4, 4), (1, 3, 1), (0, 2, 4)]:
+        jobs = chunks(n, workers, per)
+        assert len(jobs) == min(n, workers * per)
+        assert sorted(c for indices, _ in jobs for c in indices) == list(range(n))  # each candidate once
+        sizes = [len(indices) for indices, _ in jobs]
+        assert not sizes or max(sizes) - min(sizes) <= 1
+
+
+@pytest.mark.parametrize("workers", [1, 3])
+def test_process_backend_gives_the_serial_fitnesses_at_any_worker_count(workers):
+    task, networks = population("CartPole-v1", "neat")
+    fitnesses, steps = reference("CartPole-v1", "neat")
+    with ProcessBackend(task, workers) as backend:
+        result = backend.evaluate(list(networks), SEEDS)
+        assert result.fitnesses.tolist() == list(fitnesses) and result.steps == steps
+        few = backend.evaluate(list(networks[:2]), SEEDS)  # fewer candidates than chunks
+        assert few.fitnesses.tolist() == list(fitnesses[:2])
+
+
+# ------------------------------------------------------------------ timeout
+HANG_TIMEOUT = 4.0
+
+
+@pytest.fixture
+def hanging_backend(request):
+    """``hanging_backend(name, **env_kwargs)``: a backend with two workers on an env whose poisoned
+    step never returns, and a ``HANG_TIMEOUT`` second timeout, warmed up on healthy networks."""
+    made = []
+
+    def make(name: str, **kwargs):
+        if name == "ray":
+            request.getfixturevalue("ray_session")
+        backend = make_backend(name, EnvTask(flaky_env.TASK_ID, {"failure": "hang", **kwargs}), workers=WORKERS, timeout=HANG_TIMEOUT)
+        made.append(backend)
+        backend.evaluate(_flaky_networks(poisoned=None), SEEDS)  # workers up: their start is not in the timeout
+        return backend
+
+    yield make
+    for backend in made:
+        backend.close()
+
+
+@pytest.mark.parametrize("name", PARALLEL)
+def test_a_step_that_never_returns_is_stopped_by_the_timeout_and_named(hanging_backend, name, no_hang):
+    backend = hanging_backend(name)
+    with pytest.raises(EvaluationError, match="failed twice.*took longer than timeout=4 s") as info:
+        backend.evaluate(_flaky_networks(), SEEDS)
+    assert _names_candidate(info.value, POISONED), str(info.value)
+    healthy = _flaky_networks(poisoned=None)  # the hung worker was replaced
+    assert backend.evaluate(healthy, SEEDS).fitnesses.tolist() == _flaky_reference(healthy)
+
+
+@pytest.mark.parametrize("name", PARALLEL)
+def test_a_step_that_hangs_once_is_retried_after_the_timeout(hanging_backend, name, tmp_path, no_hang):
+    marker = tmp_path / "hung-once"
+    backend = hanging_backend(name, once=str(marker))
+    networks = _flaky_networks()
+    result = backend.evaluate(networks, SEEDS)
+    assert marker.exists(), "the poisoned candidate should have hung once"
+    assert result.fitnesses.tolist() == _flaky_reference(networks)
+
+
+@pytest.mark.parametrize("timeout", [0, -1.0, float("nan"), float("inf"), "5", True])
+def test_make_backend_rejects_a_timeout_that_is_not_a_positive_number(timeout):
+    with pytest.raises(ValueError, match=r"invalid timeout=.*expected a number of seconds > 0"):
+        make_backend("process", EnvTask("CartPole-v1"), workers=1, timeout=timeout)
+
+
+def test_train_passes_worker_timeout_to_the_process_backend(tmp_path, no_hang):
+    marker = tmp_path / "hung-once"
+    out = tmp_path / "run"
+    result = train(flaky_env.TASK_ID, "cne", pop_size=8, generations=1, heldout_episodes=0, validation_episodes=0,
+                   env_kwargs={"failure": "hang", "once": str(marker)}, backend="process", workers=WORKERS,
+                   worker_timeout=HANG_TIMEOUT, out=out)
+    assert result is not None
+    assert json.loads((out / "config.json").read_text())["train"]["worker_timeout"] == HANG_TIMEOUT
+
+
+# ------------------------------------------------------------------ auto
+def test_auto_is_a_process_pool_on_spare_cpus_where_the_env_has_no_vector_form(monkeypatch):
+    from ggp_agents.evaluation import backends
+    from ggp_agents.evaluation.batched import BatchedBackend
+
+    monkeypatch.setattr(backends, "spare_cpus", lambda: 2)
+    cartpole = make_backend("auto", EnvTask("CartPole-v1"))
+    try:
+        assert isinstance(cartpole, ProcessBackend) and cartpole.workers == 2
+    finally:
+        cartpole.close()
+    assert backends.resolve_backend_name("auto", EnvTask("ggp/Platformer-v0")) == "process"
+    assert backends.resolve_backend_name("auto", EnvTask(flaky_env.TASK_ID)) == "process"  # "module:Id": workers import it
+    assert backends.resolve_backend_name("auto", EnvTask("ggp/FlappyBird-v0")) == "batched"  # a vector form
+    import gymnasium as gym
+
+    if "ggptest/HereOnly-v0" not in gym.registry:  # registered in this process only: a worker would not know it
+        gym.register("ggptest/HereOnly-v0", entry_point=flaky_env.FlakyEnv)
+    assert backends.resolve_backend_name("auto", EnvTask("ggptest/HereOnly-v0")) == "batched"
+    monkeypatch.setattr(backends, "spare_cpus", lambda: 1)
+    single = make_backend("auto", EnvTask("CartPole-v1"))
+    assert isinstance(single, BatchedBackend)
+    single.close()
+
+
+def test_spare_cpus_counts_out_the_load_of_other_processes(monkeypatch):
+    from ggp_agents.evaluation import backends
+
+    monkeypatch.undo()  # the real function, not the tests' pinned one
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(16)), raising=False)
+    monkeypatch.setattr(os, "getloadavg", lambda: (1.0, 1.0, 1.0))  # this process alone
+    assert backends.spare_cpus() == 16
+    monkeypatch.setattr(os, "getloadavg", lambda: (5.2, 5.0, 5.0))
+    assert backends.spare_cpus() == 12
+    monkeypatch.setattr(os, "getloadavg", lambda: (40.0, 40.0, 40.0))
+    assert backends.spare_cpus() == 1

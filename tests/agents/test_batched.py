@@ -341,12 +341,13 @@ def test_training_on_the_batched_backend_writes_the_serial_log_and_champion(tmp_
     assert batched_champion == serial_champion
 
 
-def test_auto_backend_is_batched_where_an_exact_vector_form_exists_else_serial():
+def test_auto_backend_is_batched_in_one_process_with_one_spare_cpu():
     from ggp_agents.evaluation import EnvTask
 
+    # (the tests see one spare CPU, conftest.py; the process pool on more: test_backends.py)
     assert training.TrainConfig().backend == "auto"
     flappy, cartpole = make_backend("auto", EnvTask("ggp/FlappyBird-v0")), make_backend("auto", EnvTask("CartPole-v1"))
-    assert isinstance(flappy, BatchedBackend) and cartpole.name == "serial"
+    assert isinstance(flappy, BatchedBackend) and isinstance(cartpole, BatchedBackend) and cartpole.tail == 0
     flappy.close()
     cartpole.close()
 

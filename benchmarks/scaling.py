@@ -1,0 +1,163 @@
+"""Scaling over workers: env+network steps per second and parallel efficiency of the process (or Ray) backend.
+
+    python benchmarks/scaling.py                                  # 1 and 2 workers, three envs
+    python benchmarks/scaling.py --workers 1 2 4 8 16             # a 16-core machine
+    python benchmarks/scaling.py --backend ray --address auto --workers 1 8 32 64   # a Ray cluster
+    python benchmarks/scaling.py --env CartPole-v1 --generations 10 --repeats 5
+
+What is timed: **whole runs, recorded and replayed.** For each env, our default NEAT (population
+150, 3 episodes, seed 0) trains on the fastest single-process backend until a generation's best
+training fitness reaches the env's reward threshold or ``--generations`` (default 40) have run;
+every generation's networks and seeds are kept. Each worker count then evaluates exactly those
+generations, one ``evaluate`` call per generation on one backend made once (as a training run
+does: its workers start once, their start not timed), and the script checks every fitness and
+step count against the recording: identical at every worker count, or it says NO and exits 1.
+
+Per env and worker count: env steps per second (env steps over the seconds spent in
+``evaluate``, network passes included, the networks' build from genomes not: it is the same in
+every configuration), the median of ``--repeats`` (default 3) interleaved replays; the speed-up
+over one worker and the parallel efficiency (speed-up / workers). ``in-process`` is the
+single-process backend the run was recorded on (``batched`` where the env has an exact vector
+form, else ``serial``), for what a pool of one costs.
+
+The envs: ``CartPole-v1`` (Gymnasium, no exact vector form: workers step it one episode at a
+time), ``ggp/Platformer-v0`` (ours, no vector form) and ``ggp/FlappyBird-v0`` (an exact vector
+form: each worker evaluates its chunk batched). On a loaded machine (other jobs on the cores)
+the ratios in one run are what to read; ``uptime`` is printed with the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shlex
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+
+from _tables import markdown_table  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
+
+from ggp_agents.evaluation import EnvTask, SerialBackend  # noqa: E402
+from ggp_agents.evaluation.backends import make_backend  # noqa: E402
+from ggp_agents.evaluation.batched import BatchedBackend  # noqa: E402
+from ggp_agents.neat import NEAT, NEATConfig  # noqa: E402
+from ggp_agents.training import generation_seeds  # noqa: E402
+
+ENVS = ("CartPole-v1", "ggp/Platformer-v0", "ggp/FlappyBird-v0")
+#: issue 14's targets: two workers' speed-up over one, over whole runs.
+TARGETS = {"CartPole-v1": 1.7, "ggp/Platformer-v0": 1.7, "ggp/FlappyBird-v0": 1.5}
+
+
+@dataclass
+class Recording:
+    """A run's generations: (networks, seeds) each, and what the recording backend gave."""
+
+    env_id: str
+    task: EnvTask
+    in_process: str
+    generations: list  # [(networks, seeds)]
+    fitnesses: list  # [list of floats] per generation
+    steps: int
+
+
+def record(env_id: str, generations: int, pop_size: int, episodes: int, seed: int) -> Recording:
+    """Train our NEAT on ``env_id`` until the threshold (best training fitness) or ``generations``."""
+    task = EnvTask(env_id)
+    backend = BatchedBackend(task) if task.env.vector else SerialBackend(task)
+    strategy = NEAT(NEATConfig(pop_size=pop_size), backend.adapter.n_inputs, backend.adapter.n_outputs, seed=seed)
+    threshold = task.env.reward_threshold
+    gens, fitnesses, steps = [], [], 0
+    for _ in range(generations):
+        seeds = generation_seeds(seed, strategy.generation, episodes)
+        networks = [strategy.network(c) for c in strategy.ask()]
+        result = backend.evaluate(networks, seeds)
+        gens.append((networks, seeds))
+        fitnesses.append(result.fitnesses.tolist())
+        steps += result.steps
+        strategy.tell(result.fitnesses)
+        if threshold is not None and max(result.fitnesses) >= threshold:
+            break
+    backend.close()
+    return Recording(env_id, task, backend.name, gens, fitnesses, steps)
+
+
+def replay(backend, rec: Recording) -> tuple[float, bool]:
+    """Seconds spent in ``evaluate`` over the recording, and whether every fitness and step count matched."""
+    seconds, same, steps = 0.0, True, 0
+    for (networks, seeds), expected in zip(rec.generations, rec.fitnesses):
+        t = time.perf_counter()
+        result = backend.evaluate(networks, seeds)
+        seconds += time.perf_counter() - t
+        same &= result.fitnesses.tolist() == expected
+        steps += result.steps
+    return seconds, same and steps == rec.steps
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", action="append", choices=ENVS, help="env to measure (repeatable; default all three)")
+    parser.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="worker counts (default 1 2)")
+    parser.add_argument("--backend", choices=("process", "ray"), default="process", help="the parallel backend (default process)")
+    parser.add_argument("--address", default=None, help="Ray cluster address for --backend ray ('auto', 'HOST:PORT')")
+    parser.add_argument("--generations", type=int, default=40, help="at most this many generations per run (default 40)")
+    parser.add_argument("--pop-size", type=int, default=150, help="population (default 150)")
+    parser.add_argument("--episodes", type=int, default=3, help="episodes per candidate per generation (default 3)")
+    parser.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    parser.add_argument("--repeats", type=int, default=3, help="interleaved replays per configuration; the median is shown (default 3)")
+    args = parser.parse_args(argv)
+    if min(args.generations, args.pop_size, args.episodes, args.repeats, *args.workers) < 1:
+        parser.error("--generations, --pop-size, --episodes, --repeats and --workers must be at least 1")
+    if args.address is not None and args.backend != "ray":
+        parser.error("--address is for --backend ray")
+    command = "python benchmarks/scaling.py" + "".join(" " + shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
+    workers = sorted(set(args.workers))
+    rows, all_same, met = [], True, {}
+    for env_id in args.env or ENVS:
+        rec = record(env_id, args.generations, args.pop_size, args.episodes, args.seed)
+        print(f"{env_id}: recorded {len(rec.generations)} generations, {rec.steps:,} steps on {rec.in_process}", flush=True)
+        configs = [(rec.in_process, None)] + [(args.backend, w) for w in workers]
+        backends = [make_backend(name, rec.task, workers=w, address=args.address if name == "ray" else None) for name, w in configs]
+        for b in backends:  # workers started, envs made, first messages out of the way: not timed
+            b.evaluate(rec.generations[0][0][:2], rec.generations[0][1])
+        times = [[] for _ in configs]
+        same = True
+        for _ in range(args.repeats):  # interleaved, so a slow spell of the machine hits each
+            for b, done in zip(backends, times):
+                seconds, ok = replay(b, rec)
+                done.append(seconds)
+                same &= ok
+        for b in backends:
+            b.close()
+        all_same &= same
+        rates = [rec.steps / statistics.median(t) for t in times]
+        one = rates[configs.index((args.backend, workers[0]))] if workers[0] == 1 else None
+        for (name, w), rate in zip(configs, rates):
+            speedup = None if one is None or w is None else rate / one
+            rows.append([env_id, name if w is None else f"{name}, {w} worker{'s' if w > 1 else ''}", str(len(rec.generations)),
+                         f"{rec.steps:,}", f"{rate:,.0f}", "-" if speedup is None else f"{speedup:.2f}x",
+                         "-" if speedup is None else f"{speedup / w:.0%}", "yes" if same else "NO"])
+            if w == 2 and speedup is not None:
+                met[env_id] = speedup
+        print(markdown_table(["env", "backend", "generations", "env steps", "steps/s", "x 1 worker", "efficiency", "identical"],
+                             rows[-len(configs):]), flush=True)
+    load = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip() if os.name == "posix" else "?"
+    print()
+    print(f"`{command}` ({time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} CPUs, uptime: {load}; population "
+          f"{args.pop_size}, {args.episodes} episodes, seed {args.seed}, median of {args.repeats} interleaved replays; "
+          f"fitnesses and steps identical to the recording at every worker count: {'yes' if all_same else 'NO'})")
+    print()
+    print(markdown_table(["env", "backend", "generations", "env steps", "steps/s", "x 1 worker", "efficiency", "identical"], rows))
+    for env_id, speedup in met.items():
+        target = TARGETS[env_id]
+        print(f"{env_id}: 2 workers {speedup:.2f}x one (target {target}x: {'met' if speedup >= target else 'not met'})")
+    return 0 if all_same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
