@@ -7,14 +7,22 @@ more on a freshly made env, then reported as
 :class:`~ggp_agents.evaluation.core.EvaluationError` naming the env id and the candidate;
 ``close()`` releases the workers and is idempotent.
 
-A worker (a process or a Ray actor) builds its env once and is sent only compact network arrays
-(:class:`~ggp_agents.network.Network` pickles as a few numpy arrays), never genomes or configs.
-A generation is cut in contiguous chunks handed to whichever worker is free: about four per
-worker, or one per worker where the env has an exact vector form (each worker then runs its
-chunk batched, whose cost per step hardly depends on the chunk's size). A worker that dies (a
-segfault, ``os._exit``) does not hang or lose the run: it is replaced and each candidate of its
-chunk is retried once, alone, on the new worker; a candidate whose worker dies again is reported
-with the env id and the candidate index.
+A worker (a process or a Ray actor) is started once per backend, builds its envs once and keeps
+them between generations (a vector env where the env has an exact vector form, single envs
+otherwise), and is sent only compact network arrays (:class:`~ggp_agents.network.Network`
+pickles as a few numpy arrays), never genomes or configs. It evaluates its chunk batched
+(:class:`~ggp_agents.evaluation.parallel.Evaluator`). A generation is cut in chunks *dealt* over
+the population (chunk ``c`` of ``m`` holds candidates ``c, c + m, ...``), so the elites and their
+offspring, whose long episodes come first in a generation, spread over the workers; chunks go to
+whichever worker is free: four per worker where the worker steps single envs, one per worker
+where it runs a vector env (whose cost per step hardly depends on the chunk's size). Measured
+where the time goes (benchmarks/RESULTS.md, "Every core"): the main process spends under 1 % of
+a worker's CPU time on pickling and messages; what caps the speed-up is the work itself.
+
+A worker that dies (a segfault, ``os._exit``) or, with a ``timeout``, takes longer than that on
+one chunk (a step that never returns) does not hang or lose the run: it is killed and replaced,
+and each candidate of its chunk is retried once, alone, on the new worker; a candidate whose
+worker dies or times out again is reported with the env id and the candidate index.
 
 >>> from ggp_agents.evaluation.backends import make_backend              # doctest: +SKIP
 >>> from ggp_agents.evaluation.core import EnvTask                         # doctest: +SKIP
