@@ -131,7 +131,8 @@ class Evaluator:
     env has an exact one; else single envs in lockstep with one batched network pass per step,
     measured 1.4-1.8x the serial loop on CartPole-v1), bit-identical to the serial loop; on any
     failure there, :class:`SerialBackend`'s candidate loop retries the chunk and names the
-    candidate that fails. :meth:`evaluate` returns a tagged reply rather than raising, so a
+    candidate that fails (and if that loop succeeds, the worker stops batching: its env is one
+    the batched backend cannot run). :meth:`evaluate` returns a tagged reply rather than raising, so a
     failure crosses the process boundary as plain data: ``("ok", fitnesses, steps)``,
     ``("key_error", message)`` (a missing ``fitness_key``: a setting to fix, not retried, as in
     SerialBackend) or ``("failed", message)``.
@@ -161,6 +162,7 @@ class Evaluator:
                 self.serial = SerialBackend(task)
             except Exception as e:
                 return "failed", f"cannot make {task.env_id} in a worker for {_candidates(indices)}: {e!r}{_FRESH_PROCESS}"
+        batched_failed = False
         if self.batched is not None and networks:
             try:  # bit-identical to the serial loop; on any failure that loop retries and reports
                 result = self.batched.evaluate(networks, seeds)
@@ -168,8 +170,7 @@ class Evaluator:
             except FitnessKeyError as e:
                 return "key_error", e.args[0] if e.args else repr(e)
             except Exception:
-                self.batched.close()
-                self.batched = None
+                batched_failed = True
         fitnesses, steps = [], 0
         try:
             for index, net in zip(indices, networks):
@@ -178,8 +179,11 @@ class Evaluator:
                 steps += result.steps
         except FitnessKeyError as e:
             return "key_error", e.args[0] if e.args else repr(e)
-        except EvaluationError as e:
+        except EvaluationError as e:  # the env fails, not the batched pass: batching stays
             return "failed", str(e)
+        if batched_failed:  # the serial loop did what the batched pass could not: drop the latter
+            self.batched.close()
+            self.batched = None
         return "ok", fitnesses, steps
 
     def close(self) -> None:
