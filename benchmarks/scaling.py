@@ -11,8 +11,9 @@ fitness reaches the env's reward threshold or ``--generations`` have run (defaul
 CartPole-v1 and 150 on Flappy Bird, whole runs to the threshold; 5 on the platformer, whose
 episodes run thousands of steps at ~20,000 steps/s, so a whole run is hours); every
 generation's networks and seeds are kept. Each worker count then evaluates exactly those
-generations, one ``evaluate`` call per generation on one backend made once (as a training run
-does: its workers start once, their start not timed), and the script checks every fitness and
+generations, one ``evaluate`` call per generation on a backend made for the replay (as a
+training run does: its workers start once; their start is not timed; one backend at a time,
+since each Ray actor holds a CPU), and the script checks every fitness and
 step count against the recording: identical at every worker count, or it says NO and exits 1.
 
 Per env and worker count: env steps per second (env steps over the seconds spent in
@@ -152,24 +153,25 @@ def main(argv=None) -> int:
         parser.error("--address is for --backend ray")
     command = "python benchmarks/scaling.py" + "".join(" " + shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
     workers = sorted(set(args.workers))
+    if args.backend == "ray":  # one Ray instance for every backend of the run
+        ray = _start_ray(args.address, max(workers))
     rows, all_same, met = [], True, {}
     for env_id in args.env or ENVS:
         rec = record(env_id, args.generations or GENERATIONS[env_id], args.pop_size, args.episodes, args.seed)
         print(f"{env_id}: recorded {len(rec.generations)} generations, {rec.steps:,} steps on {rec.in_process}", flush=True)
         configs = [(rec.in_process, None)] + [(args.backend, w) for w in workers]
-        backends = [make_backend(name, rec.task, workers=w, address=args.address if name == "ray" else None) for name, w in configs]
-        for b in backends:  # workers started, envs made, first messages out of the way: not timed
-            b.evaluate(rec.generations[0][0][:2], rec.generations[0][1])
         times, cpus = [[] for _ in configs], [[] for _ in configs]
         same = True
         for _ in range(args.repeats):  # interleaved, so a slow spell of the machine hits each
-            for b, done, used in zip(backends, times, cpus):
-                seconds, cpu, critical, ok = replay(b, rec)
+            for (name, w), done, used in zip(configs, times, cpus):
+                # one backend at a time (Ray actors each hold a CPU); its start is not timed
+                backend = make_backend(name, rec.task, workers=w)
+                backend.evaluate(rec.generations[0][0][:2], rec.generations[0][1])  # workers up, envs made
+                seconds, cpu, critical, ok = replay(backend, rec)
+                backend.close()
                 done.append(seconds)
                 used.append((cpu, critical))
                 same &= ok
-        for b in backends:
-            b.close()
         all_same &= same
         rates = [rec.steps / statistics.median(t) for t in times]
         # per configuration: the median over repeats of the workers' CPU seconds and of the critical path
@@ -198,7 +200,25 @@ def main(argv=None) -> int:
         target = TARGETS[env_id]
         print(f"{env_id}: 2 workers {speedup:.2f}x one on the clock (target {target}x: {'met' if speedup >= target else 'not met'})"
               + ("" if bound is None else f", {bound:.2f}x CPU-bound ({'met' if bound >= target else 'not met'})"))
+    if args.backend == "ray":
+        ray.shutdown()
     return 0 if all_same else 1
+
+
+def _start_ray(address: str | None, cpus: int):
+    """Ray, connected to ``address`` or started here with ``cpus`` CPUs (the largest worker count)."""
+    import logging
+
+    try:
+        import ray
+    except ImportError:
+        sys.exit('--backend ray needs Ray: pip install "ggp[ray]"')
+    quiet = dict(log_to_driver=False, logging_level=logging.WARNING)
+    if address is None:
+        ray.init(num_cpus=cpus, include_dashboard=False, **quiet)
+    else:
+        ray.init(address=address, **quiet)
+    return ray
 
 
 if __name__ == "__main__":

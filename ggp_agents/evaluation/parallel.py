@@ -16,8 +16,10 @@ the population (chunk ``c`` of ``m`` holds candidates ``c, c + m, ...``), so the
 offspring, whose long episodes come first in a generation, spread over the workers; chunks go to
 whichever worker is free: four per worker where the worker steps single envs, one per worker
 where it runs a vector env (whose cost per step hardly depends on the chunk's size). Measured
-where the time goes (benchmarks/RESULTS.md, "Every core"): the main process spends under 1 % of
-a worker's CPU time on pickling and messages; what caps the speed-up is the work itself.
+where the time goes (benchmarks/RESULTS.md, "Every core"): the main process's CPU time (pickling
+the networks, the messages, the results) is 0.1-2 % of the workers' on CartPole-v1 and the
+platformer and about 10 % on Flappy Bird's short early generations; what caps the speed-up is
+the work itself (a vector env's fixed cost per lockstep step is paid once per chunk).
 
 A worker that dies (a segfault, ``os._exit``) or, with a ``timeout``, takes longer than that on
 one chunk (a step that never returns) does not hang or lose the run: it is killed and replaced,
