@@ -22,7 +22,6 @@ HERE = Path(__file__).resolve().parent
 if str(HERE) not in sys.path:  # process workers import this module by the id's "test_claims:" prefix
     sys.path.insert(0, str(HERE))
 
-import ggp_agents.evaluation.serial as evaluation  # noqa: E402
 from ggp_agents import resume, train  # noqa: E402
 from ggp_agents.cli import main  # noqa: E402
 from ggp_agents.evaluation import SerialBackend  # noqa: E402
@@ -102,16 +101,19 @@ def report_rows(run_dir) -> dict:
 
 
 def spy_evaluate(monkeypatch) -> list:
-    """Record every SerialBackend.evaluate call: (network dicts, seeds, fitnesses, steps)."""
+    """Record every SerialBackend.evaluate and BatchedBackend.evaluate call (``auto``'s single-process
+    backends): (network dicts, seeds, fitnesses, steps)."""
+    from ggp_agents.evaluation.batched import BatchedBackend
+
     calls = []
-    real = SerialBackend.evaluate
+    for cls in (SerialBackend, BatchedBackend):
 
-    def spy(self, networks, seeds):
-        result = real(self, networks, seeds)
-        calls.append(([n.to_dict() for n in networks], list(seeds), result.fitnesses.tolist(), result.steps))
-        return result
+        def spy(self, networks, seeds, real=cls.evaluate):
+            result = real(self, networks, seeds)
+            calls.append(([n.to_dict() for n in networks], list(seeds), result.fitnesses.tolist(), result.steps))
+            return result
 
-    monkeypatch.setattr(evaluation.SerialBackend, "evaluate", spy)
+        monkeypatch.setattr(cls, "evaluate", spy)
     return calls
 
 

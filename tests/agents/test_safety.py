@@ -366,7 +366,8 @@ def test_some_nan_fitnesses_count_as_the_worst(tmp_path, monkeypatch):
         return result
 
     monkeypatch.setattr(serial.SerialBackend, "evaluate", evaluate)
-    result = train(SIGNAL_ID, "neat", pop_size=10, generations=3, episodes=1, heldout_episodes=2, out=tmp_path / "run")
+    result = train(SIGNAL_ID, "neat", pop_size=10, generations=3, episodes=1, heldout_episodes=2, out=tmp_path / "run",
+                   backend="serial")
     assert result.fitness == result.fitness  # a finite champion
 
 
