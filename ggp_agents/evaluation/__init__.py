@@ -4,7 +4,7 @@
 - :mod:`~ggp_agents.evaluation.rollout`: the one lockstep rollout core every evaluator uses;
 - :mod:`~ggp_agents.evaluation.serial`: one episode, one candidate, the serial backend;
 - :mod:`~ggp_agents.evaluation.batched`: a whole generation in lockstep in this process;
-- :mod:`~ggp_agents.evaluation.parallel`: a process pool and Ray;
+- :mod:`~ggp_agents.evaluation.parallel`: a process pool; :mod:`~ggp_agents.evaluation.distributed`: Ray;
 - :mod:`~ggp_agents.evaluation.backends`: the backend contract and :func:`make_backend`.
 """
 

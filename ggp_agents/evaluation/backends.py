@@ -38,7 +38,8 @@ import gymnasium as gym
 
 from ggp_agents.evaluation.batched import BatchedBackend
 from ggp_agents.evaluation.core import EnvTask, EvalResult
-from ggp_agents.evaluation.parallel import ProcessBackend, RayBackend, check_timeout, check_workers
+from ggp_agents.evaluation.distributed import RayBackend
+from ggp_agents.evaluation.parallel import ProcessBackend, check_timeout, check_workers
 from ggp_agents.evaluation.serial import SerialBackend
 from ggp_agents.network import Network
 from ggp_agents.selfplay.backend import SelfPlayBackend

@@ -1,6 +1,8 @@
-"""A generation evaluated in parallel: on a pool of processes on this machine, or on a Ray cluster.
+"""A generation evaluated in parallel on a pool of processes on this machine (and what Ray actors share with it).
 
-Both keep the backend contract (:mod:`ggp_agents.evaluation.backends`): a fitness per network,
+:class:`ProcessBackend` here and :class:`~ggp_agents.evaluation.distributed.RayBackend` (a Ray
+cluster) share the worker's side (:class:`Evaluator`), the chunks and the replies. Both keep the
+backend contract (:mod:`ggp_agents.evaluation.backends`): a fitness per network,
 in the order given, bit-identical to :class:`~ggp_agents.evaluation.serial.SerialBackend`'s
 whichever backend and however many workers; a candidate whose evaluation raises is tried once
 more on a freshly made env, then reported as
@@ -46,13 +48,11 @@ script) is imported. Workers get this process's ``sys.path``. Pass ``start_metho
 
 from __future__ import annotations
 
-import logging
 import math
 import multiprocessing
 import os
 import signal
 import time
-import warnings
 import weakref
 from collections import deque
 from multiprocessing.connection import wait
@@ -64,7 +64,7 @@ from ggp_agents.evaluation.core import EnvTask, EvalResult, EvaluationError, Fit
 from ggp_agents.evaluation.serial import SerialBackend
 from ggp_agents.network import Network
 
-__all__ = ["Evaluator", "ProcessBackend", "RayBackend", "check_timeout", "check_workers", "chunks", "chunks_per_worker"]
+__all__ = ["Evaluator", "ProcessBackend", "check_timeout", "check_workers", "chunks", "chunks_per_worker", "raise_reply"]
 
 #: Chunks per worker a generation is cut into: enough to balance uneven episodes, few enough
 #: to keep the messages per generation low.
@@ -72,8 +72,6 @@ CHUNKS_PER_WORKER = 4
 # Where workers batch their chunk: measured on Flappy Bird (2 workers), one chunk each evaluates
 # 2.2x faster than four at the start of training and 1.35x on its long late episodes.
 BATCHED_CHUNKS_PER_WORKER = 1
-
-RAY_MISSING = 'the ray backend needs Ray, an optional extra: pip install "ggp[ray]"'
 
 #: Why an env that works here may fail in a worker, and what to do.
 _FRESH_PROCESS = (
@@ -195,7 +193,7 @@ class Evaluator:
             self.serial.close()
 
 
-def _raise_reply(reply: tuple) -> None:
+def raise_reply(reply: tuple) -> None:
     if reply[0] == "key_error":
         raise FitnessKeyError(reply[1])
     raise EvaluationError(reply[1])
@@ -336,7 +334,7 @@ class ProcessBackend:
                     assert first == indices[0], "a worker answered for another chunk"
                     w.job = None
                     if reply[0] != "ok":
-                        _raise_reply(reply)
+                        raise_reply(reply)
                     fitnesses[list(indices)] = reply[1]
                     steps += reply[2]
         finally:
@@ -384,151 +382,6 @@ class ProcessBackend:
     def close(self) -> None:
         """Stop the worker processes (idempotent)."""
         self._finalizer()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-
-# --------------------------------------------------------------------------- Ray
-def _import_ray():
-    try:
-        import ray
-        import ray.exceptions
-    except ImportError as e:
-        raise ImportError(RAY_MISSING) from e
-    return ray
-
-
-class RayBackend:
-    """Evaluate a generation on ``workers`` Ray actors (None: every CPU of the cluster).
-
-    If Ray is already initialized in this process, that instance is used. Otherwise
-    ``address=None`` starts a local instance with ``workers`` CPUs, and ``"auto"`` or ``"HOST:PORT"``
-    connects to a running cluster (``ray start --head`` on one machine, ``ray start
-    --address=HOST:PORT`` on the others). Each actor takes one CPU and holds its env; ggp and the
-    env's package must be installed on every node. :meth:`close` kills the actors, and shuts Ray
-    down only if this backend started it. ``timeout`` as for :class:`ProcessBackend`: a call
-    past it (counted from when the actor could start it) kills and replaces its actor.
-    """
-
-    name = "ray"
-
-    #: Chunks queued on an actor at once, so it starts the next as soon as one ends.
-    IN_FLIGHT = 2
-
-    def __init__(self, task: EnvTask, workers: int | None = None, address: str | None = None, timeout: float | None = None):
-        ray = self._ray = _import_ray()
-        workers = check_workers(workers)
-        self.timeout = check_timeout(timeout)
-        self.task = task
-        self.started_ray = False
-        if not ray.is_initialized():
-            quiet = dict(log_to_driver=False, logging_level=logging.WARNING)
-            if address is None:
-                ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, **quiet)
-            else:
-                ray.init(address=address, **quiet)
-            self.started_ray = True
-        cpus = int(ray.cluster_resources().get("CPU", 0))
-        if cpus < 1:
-            raise RuntimeError("the Ray cluster has no CPU for the ray backend's actors")
-        if workers is not None and workers > cpus:  # the extra actors would wait forever for a CPU
-            warnings.warn(f"workers={workers} but the Ray cluster has {cpus} CPUs: using {cpus} actors", stacklevel=2)
-            workers = cpus
-        self.workers = workers or cpus
-        self._per_worker = chunks_per_worker(task)
-        self._actor_class = ray.remote(num_cpus=1, max_restarts=0)(Evaluator)
-        self._actors = [self._actor_class.remote(task) for _ in range(self.workers)]
-        self._answered: set[int] = set()  # id() of the actors that have finished a call
-        self._closed = False
-
-    def evaluate(self, networks: list[Network], seeds: list[int]) -> EvalResult:
-        if self._closed:
-            raise RuntimeError("this RayBackend is closed")
-        ray = self._ray
-        networks, seeds = list(networks), [int(s) for s in seeds]
-        fitnesses, steps = np.empty(len(networks)), 0
-        pending = chunks(len(networks), self.workers, self._per_worker)
-        in_flight: dict = {}  # ObjectRef -> (actor index, actor, job, deadline)
-        load = [0] * self.workers  # calls queued on each slot; a retry takes a slot alone
-        last = [0.0] * self.workers  # the deadline of the slot's last call: the next starts after it
-        while pending or in_flight:
-            for i in range(self.workers):
-                while pending and load[i] < self.IN_FLIGHT and not (pending[0][1] and load[i]):
-                    indices, retry = job = pending.popleft()
-                    actor = self._actors[i]
-                    deadline = math.inf if self.timeout is None else max(last[i], time.monotonic()) + self.timeout
-                    last[i] = deadline
-                    ref = actor.evaluate.remote(indices, [networks[c] for c in indices], seeds)
-                    in_flight[ref] = (i, actor, job, deadline)
-                    load[i] += self.IN_FLIGHT if retry else 1
-            left = None if self.timeout is None else max(0.0, min(d for *_, d in in_flight.values()) - time.monotonic())
-            done, _ = ray.wait(list(in_flight), num_returns=1, timeout=left)
-            if not done:  # the earliest deadline passed: that call's actor is replaced, its chunk retried
-                ref = min(in_flight, key=lambda r: in_flight[r][3])
-                i, actor, (indices, retry), _ = in_flight.pop(ref)
-                load[i] -= self.IN_FLIGHT if retry else 1
-                if retry:
-                    raise EvaluationError(
-                        f"evaluating candidate {indices[0]} on {self.task.env_id} failed twice: its Ray actor took longer "
-                        f"than timeout={self.timeout:g} s and was stopped; a step that never returns (or a far too small "
-                        "timeout) does this"
-                    )
-                if self._actors[i] is actor:
-                    self._replace(i)
-                    last[i] = 0.0
-                pending.extendleft(((c,), True) for c in reversed(indices))
-                continue
-            for ref in done:
-                i, actor, (indices, retry), _ = in_flight.pop(ref)
-                load[i] -= self.IN_FLIGHT if retry else 1
-                try:
-                    reply = ray.get(ref)
-                except ray.exceptions.RayError as e:  # the actor died, or the call failed
-                    if retry:
-                        first_line = str(e).strip().splitlines()[0] if str(e).strip() else ""
-                        hint = "" if id(actor) in self._answered else "; it had not finished a call: making the env may be what fails"
-                        raise EvaluationError(
-                            f"evaluating candidate {indices[0]} on {self.task.env_id} failed twice: its Ray actor failed "
-                            f"({type(e).__name__}: {first_line}){hint}"
-                        ) from None
-                    if self._actors[i] is actor:  # not yet replaced for another of its calls
-                        self._replace(i)
-                        last[i] = 0.0
-                    pending.extendleft(((c,), True) for c in reversed(indices))
-                    continue
-                self._answered.add(id(actor))
-                if reply[0] != "ok":
-                    _raise_reply(reply)
-                fitnesses[list(indices)] = reply[1]
-                steps += reply[2]
-        return EvalResult(fitnesses, steps)
-
-    def _replace(self, i: int) -> None:
-        """A fresh actor in slot ``i``; calls still queued on the old one fail and are retried."""
-        old, self._actors[i] = self._actors[i], self._actor_class.remote(self.task)
-        self._answered.discard(id(old))
-        try:
-            self._ray.kill(old)
-        except Exception:
-            pass
-
-    def close(self) -> None:
-        """Kill the actors; shut Ray down if this backend started it (idempotent)."""
-        if self._closed:
-            return
-        self._closed = True
-        for actor in self._actors:
-            try:
-                self._ray.kill(actor)
-            except Exception:
-                pass
-        self._actors = []
-        if self.started_ray:
-            self._ray.shutdown()
 
     def __enter__(self):
         return self

@@ -32,7 +32,8 @@ from ggp_agents import train  # noqa: E402
 from ggp_agents.cne import CNE, CNEConfig  # noqa: E402
 from ggp_agents.evaluation import EnvTask, EvaluationError, SerialBackend, evaluate_candidate  # noqa: E402
 from ggp_agents.evaluation.backends import BACKENDS, make_backend  # noqa: E402
-from ggp_agents.evaluation.parallel import ProcessBackend, RayBackend  # noqa: E402
+from ggp_agents.evaluation.distributed import RayBackend  # noqa: E402
+from ggp_agents.evaluation.parallel import ProcessBackend  # noqa: E402
 from ggp_agents.neat import NEAT, NEATConfig  # noqa: E402
 from ggp_agents.network import Network  # noqa: E402
 

@@ -1,0 +1,171 @@
+"""A generation evaluated on a Ray cluster: :class:`RayBackend`, one Ray actor per worker.
+
+The same contract, worker side (:class:`~ggp_agents.evaluation.parallel.Evaluator`: envs built
+once and kept, every chunk batched), dealt chunks, crash retry and ``timeout`` as
+:class:`~ggp_agents.evaluation.parallel.ProcessBackend` (see :mod:`ggp_agents.evaluation.parallel`);
+Ray is imported only when a RayBackend is made.
+
+>>> backend = make_backend("ray", EnvTask("CartPole-v1"), address="auto")   # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import time
+import warnings
+
+import numpy as np
+
+from ggp_agents.evaluation.core import EnvTask, EvalResult, EvaluationError
+from ggp_agents.evaluation.parallel import Evaluator, check_timeout, check_workers, chunks, chunks_per_worker, raise_reply
+from ggp_agents.network import Network
+
+__all__ = ["RAY_MISSING", "RayBackend"]
+
+RAY_MISSING = 'the ray backend needs Ray, an optional extra: pip install "ggp[ray]"'
+
+
+def _import_ray():
+    try:
+        import ray
+        import ray.exceptions
+    except ImportError as e:
+        raise ImportError(RAY_MISSING) from e
+    return ray
+
+
+class RayBackend:
+    """Evaluate a generation on ``workers`` Ray actors (None: every CPU of the cluster).
+
+    If Ray is already initialized in this process, that instance is used. Otherwise
+    ``address=None`` starts a local instance with ``workers`` CPUs, and ``"auto"`` or ``"HOST:PORT"``
+    connects to a running cluster (``ray start --head`` on one machine, ``ray start
+    --address=HOST:PORT`` on the others). Each actor takes one CPU and holds its env; ggp and the
+    env's package must be installed on every node. :meth:`close` kills the actors, and shuts Ray
+    down only if this backend started it. ``timeout`` as for :class:`ProcessBackend`: a call
+    past it (counted from when the actor could start it) kills and replaces its actor.
+    """
+
+    name = "ray"
+
+    #: Chunks queued on an actor at once, so it starts the next as soon as one ends.
+    IN_FLIGHT = 2
+
+    def __init__(self, task: EnvTask, workers: int | None = None, address: str | None = None, timeout: float | None = None):
+        ray = self._ray = _import_ray()
+        workers = check_workers(workers)
+        self.timeout = check_timeout(timeout)
+        self.task = task
+        self.started_ray = False
+        if not ray.is_initialized():
+            quiet = dict(log_to_driver=False, logging_level=logging.WARNING)
+            if address is None:
+                ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, **quiet)
+            else:
+                ray.init(address=address, **quiet)
+            self.started_ray = True
+        cpus = int(ray.cluster_resources().get("CPU", 0))
+        if cpus < 1:
+            raise RuntimeError("the Ray cluster has no CPU for the ray backend's actors")
+        if workers is not None and workers > cpus:  # the extra actors would wait forever for a CPU
+            warnings.warn(f"workers={workers} but the Ray cluster has {cpus} CPUs: using {cpus} actors", stacklevel=2)
+            workers = cpus
+        self.workers = workers or cpus
+        self._per_worker = chunks_per_worker(task)
+        self._actor_class = ray.remote(num_cpus=1, max_restarts=0)(Evaluator)
+        self._actors = [self._actor_class.remote(task) for _ in range(self.workers)]
+        self._answered: set[int] = set()  # id() of the actors that have finished a call
+        self._closed = False
+
+    def evaluate(self, networks: list[Network], seeds: list[int]) -> EvalResult:
+        if self._closed:
+            raise RuntimeError("this RayBackend is closed")
+        ray = self._ray
+        networks, seeds = list(networks), [int(s) for s in seeds]
+        fitnesses, steps = np.empty(len(networks)), 0
+        pending = chunks(len(networks), self.workers, self._per_worker)
+        in_flight: dict = {}  # ObjectRef -> (actor index, actor, job, deadline)
+        load = [0] * self.workers  # calls queued on each slot; a retry takes a slot alone
+        last = [0.0] * self.workers  # the deadline of the slot's last call: the next starts after it
+        while pending or in_flight:
+            for i in range(self.workers):
+                while pending and load[i] < self.IN_FLIGHT and not (pending[0][1] and load[i]):
+                    indices, retry = job = pending.popleft()
+                    actor = self._actors[i]
+                    deadline = math.inf if self.timeout is None else max(last[i], time.monotonic()) + self.timeout
+                    last[i] = deadline
+                    ref = actor.evaluate.remote(indices, [networks[c] for c in indices], seeds)
+                    in_flight[ref] = (i, actor, job, deadline)
+                    load[i] += self.IN_FLIGHT if retry else 1
+            left = None if self.timeout is None else max(0.0, min(d for *_, d in in_flight.values()) - time.monotonic())
+            done, _ = ray.wait(list(in_flight), num_returns=1, timeout=left)
+            if not done:  # the earliest deadline passed: that call's actor is replaced, its chunk retried
+                ref = min(in_flight, key=lambda r: in_flight[r][3])
+                i, actor, (indices, retry), _ = in_flight.pop(ref)
+                load[i] -= self.IN_FLIGHT if retry else 1
+                if retry:
+                    raise EvaluationError(
+                        f"evaluating candidate {indices[0]} on {self.task.env_id} failed twice: its Ray actor took longer "
+                        f"than timeout={self.timeout:g} s and was stopped; a step that never returns (or a far too small "
+                        "timeout) does this"
+                    )
+                if self._actors[i] is actor:
+                    self._replace(i)
+                    last[i] = 0.0
+                pending.extendleft(((c,), True) for c in reversed(indices))
+                continue
+            for ref in done:
+                i, actor, (indices, retry), _ = in_flight.pop(ref)
+                load[i] -= self.IN_FLIGHT if retry else 1
+                try:
+                    reply = ray.get(ref)
+                except ray.exceptions.RayError as e:  # the actor died, or the call failed
+                    if retry:
+                        first_line = str(e).strip().splitlines()[0] if str(e).strip() else ""
+                        hint = "" if id(actor) in self._answered else "; it had not finished a call: making the env may be what fails"
+                        raise EvaluationError(
+                            f"evaluating candidate {indices[0]} on {self.task.env_id} failed twice: its Ray actor failed "
+                            f"({type(e).__name__}: {first_line}){hint}"
+                        ) from None
+                    if self._actors[i] is actor:  # not yet replaced for another of its calls
+                        self._replace(i)
+                        last[i] = 0.0
+                    pending.extendleft(((c,), True) for c in reversed(indices))
+                    continue
+                self._answered.add(id(actor))
+                if reply[0] != "ok":
+                    raise_reply(reply)
+                fitnesses[list(indices)] = reply[1]
+                steps += reply[2]
+        return EvalResult(fitnesses, steps)
+
+    def _replace(self, i: int) -> None:
+        """A fresh actor in slot ``i``; calls still queued on the old one fail and are retried."""
+        old, self._actors[i] = self._actors[i], self._actor_class.remote(self.task)
+        self._answered.discard(id(old))
+        try:
+            self._ray.kill(old)
+        except Exception:
+            pass
+
+    def close(self) -> None:
+        """Kill the actors; shut Ray down if this backend started it (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        for actor in self._actors:
+            try:
+                self._ray.kill(actor)
+            except Exception:
+                pass
+        self._actors = []
+        if self.started_ray:
+            self._ray.shutdown()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
