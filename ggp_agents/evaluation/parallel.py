@@ -1,20 +1,32 @@
-"""A generation evaluated in parallel: on a pool of processes on this machine, or on a Ray cluster.
+"""A generation evaluated in parallel on a pool of processes on this machine (and what Ray actors share with it).
 
-Both keep the backend contract (:mod:`ggp_agents.evaluation.backends`): a fitness per network,
+:class:`ProcessBackend` here and :class:`~ggp_agents.evaluation.distributed.RayBackend` (a Ray
+cluster) share the worker's side (:class:`Evaluator`), the chunks and the replies. Both keep the
+backend contract (:mod:`ggp_agents.evaluation.backends`): a fitness per network,
 in the order given, bit-identical to :class:`~ggp_agents.evaluation.serial.SerialBackend`'s
 whichever backend and however many workers; a candidate whose evaluation raises is tried once
 more on a freshly made env, then reported as
 :class:`~ggp_agents.evaluation.core.EvaluationError` naming the env id and the candidate;
 ``close()`` releases the workers and is idempotent.
 
-A worker (a process or a Ray actor) builds its env once and is sent only compact network arrays
-(:class:`~ggp_agents.network.Network` pickles as a few numpy arrays), never genomes or configs.
-A generation is cut in contiguous chunks handed to whichever worker is free: about four per
-worker, or one per worker where the env has an exact vector form (each worker then runs its
-chunk batched, whose cost per step hardly depends on the chunk's size). A worker that dies (a
-segfault, ``os._exit``) does not hang or lose the run: it is replaced and each candidate of its
-chunk is retried once, alone, on the new worker; a candidate whose worker dies again is reported
-with the env id and the candidate index.
+A worker (a process or a Ray actor) is started once per backend, builds its envs once and keeps
+them between generations (a vector env where the env has an exact vector form, single envs
+otherwise), and is sent only compact network arrays (:class:`~ggp_agents.network.Network`
+pickles as a few numpy arrays), never genomes or configs. It evaluates its chunk batched
+(:class:`~ggp_agents.evaluation.parallel.Evaluator`). A generation is cut in chunks *dealt* over
+the population (chunk ``c`` of ``m`` holds candidates ``c, c + m, ...``), so the elites and their
+offspring, whose long episodes come first in a generation, spread over the workers; chunks go to
+whichever worker is free: four per worker where the worker steps single envs, one per worker
+where it runs a vector env (whose cost per step hardly depends on the chunk's size). Measured
+where the time goes (benchmarks/RESULTS.md, "Every core"): the main process's CPU time (pickling
+the networks, the messages, the results) is 0.1-2 % of the workers' on CartPole-v1 and the
+platformer and about 10 % on Flappy Bird's short early generations; what caps the speed-up is
+the work itself (a vector env's fixed cost per lockstep step is paid once per chunk).
+
+A worker that dies (a segfault, ``os._exit``) or, with a ``timeout``, takes longer than that on
+one chunk (a step that never returns) does not hang or lose the run: it is killed and replaced,
+and each candidate of its chunk is retried once, alone, on the new worker; a candidate whose
+worker dies or times out again is reported with the env id and the candidate index.
 
 >>> from ggp_agents.evaluation.backends import make_backend              # doctest: +SKIP
 >>> from ggp_agents.evaluation.core import EnvTask                         # doctest: +SKIP
@@ -36,13 +48,11 @@ script) is imported. Workers get this process's ``sys.path``. Pass ``start_metho
 
 from __future__ import annotations
 
-import logging
 import math
 import multiprocessing
 import os
 import signal
 import time
-import warnings
 import weakref
 from collections import deque
 from multiprocessing.connection import wait
@@ -54,7 +64,7 @@ from ggp_agents.evaluation.core import EnvTask, EvalResult, EvaluationError, Fit
 from ggp_agents.evaluation.serial import SerialBackend
 from ggp_agents.network import Network
 
-__all__ = ["Evaluator", "ProcessBackend", "RayBackend", "check_workers", "chunks", "chunks_per_worker"]
+__all__ = ["Evaluator", "ProcessBackend", "check_timeout", "check_workers", "chunks", "chunks_per_worker", "raise_reply"]
 
 #: Chunks per worker a generation is cut into: enough to balance uneven episodes, few enough
 #: to keep the messages per generation low.
@@ -62,8 +72,6 @@ CHUNKS_PER_WORKER = 4
 # Where workers batch their chunk: measured on Flappy Bird (2 workers), one chunk each evaluates
 # 2.2x faster than four at the start of training and 1.35x on its long late episodes.
 BATCHED_CHUNKS_PER_WORKER = 1
-
-RAY_MISSING = 'the ray backend needs Ray, an optional extra: pip install "ggp[ray]"'
 
 #: Why an env that works here may fail in a worker, and what to do.
 _FRESH_PROCESS = (
@@ -81,53 +89,80 @@ def check_workers(workers) -> int | None:
     return int(workers)
 
 
+def check_timeout(timeout) -> float | None:
+    """``timeout`` as a float > 0, or None (no limit); a ValueError otherwise."""
+    if timeout is None:
+        return None
+    if isinstance(timeout, bool) or not isinstance(timeout, (int, float, np.integer, np.floating)) or not timeout > 0 \
+            or not math.isfinite(timeout):
+        raise ValueError(f"invalid timeout={timeout!r}: expected a number of seconds > 0, or None for no limit")
+    return float(timeout)
+
+
 def chunks(n: int, workers: int, per_worker: int = CHUNKS_PER_WORKER) -> deque:
-    """Contiguous ``(start, stop, retry)`` jobs covering candidates ``0 .. n - 1``, ``per_worker`` per worker."""
-    size = max(1, math.ceil(n / (per_worker * workers)))
-    return deque((start, min(start + size, n), False) for start in range(0, n, size))
+    """``(candidates, retry)`` jobs covering candidates ``0 .. n - 1``: ``per_worker`` chunks per worker,
+    dealt like cards (chunk ``c`` holds candidates ``c, c + m, c + 2m, ...`` of ``m`` chunks).
+
+    Dealt rather than cut in contiguous runs, so each chunk gets its share of every part of the
+    population: the elites and their offspring, whose long episodes come first in a generation,
+    spread over the workers instead of one worker's chunk holding most of them (the critical path).
+    """
+    m = min(n, per_worker * workers)
+    return deque((tuple(range(c, n, m)), False) for c in range(m))
 
 
 def chunks_per_worker(task: EnvTask) -> int:
-    """Chunks per worker for ``task``: one where the worker batches its chunk (an exact vector form), else four."""
+    """Chunks per worker for ``task``: one where the worker runs its chunk on a vector env, else four."""
     return BATCHED_CHUNKS_PER_WORKER if task.env.vector else CHUNKS_PER_WORKER
 
 
-def _candidates(start: int, stop: int) -> str:
-    return f"candidate {start}" if stop - start == 1 else f"candidates {start}-{stop - 1}"
+def _candidates(indices) -> str:
+    indices = list(indices)
+    if len(indices) == 1:
+        return f"candidate {indices[0]}"
+    step = indices[1] - indices[0]
+    return f"candidates {indices[0]}-{indices[-1]}" + (f" (every {step})" if step > 1 else "")
 
 
 class Evaluator:
-    """A worker's side: its env, built once, and SerialBackend's candidate loop over a chunk.
+    """A worker's side: its envs, built once and kept between generations, and a chunk's evaluation.
 
-    :meth:`evaluate` returns a tagged reply rather than raising, so a failure crosses the process
-    boundary as plain data: ``("ok", fitnesses, steps)``, ``("key_error", message)`` (a missing
-    ``fitness_key``: a setting to fix, not retried, as in SerialBackend) or ``("failed", message)``.
+    A chunk runs on :class:`~ggp_agents.evaluation.batched.BatchedBackend` (a vector env where the
+    env has an exact one; else single envs in lockstep with one batched network pass per step,
+    measured 1.4-1.8x the serial loop on CartPole-v1), bit-identical to the serial loop; on any
+    failure there, :class:`SerialBackend`'s candidate loop retries the chunk and names the
+    candidate that fails (and if that loop succeeds, the worker stops batching: its env is one
+    the batched backend cannot run). :meth:`evaluate` returns a tagged reply rather than raising, so a
+    failure crosses the process boundary as plain data: ``("ok", fitnesses, steps)``,
+    ``("key_error", message)`` (a missing ``fitness_key``: a setting to fix, not retried, as in
+    SerialBackend) or ``("failed", message)``.
     """
 
     def __init__(self, task: EnvTask):
         self.task = task
         self.serial: SerialBackend | None = None  # the candidate loop, with its env
         self.error: str | None = None  # why the env could not be made, if it could not
-        self.batched = None  # where the env has an exact vector form, a chunk runs in lockstep
+        self.batched = None  # a chunk runs in lockstep first
         try:
             self.serial = SerialBackend(task)
         except Exception as e:  # reported by the first chunk, which tries again
             self.error = repr(e)
             return
         try:
-            if type(task) is EnvTask and task.env.vector:
+            if type(task) is EnvTask:
                 self.batched = BatchedBackend(task)
         except Exception:  # the per-candidate loop works for every env
             self.batched = None
 
-    def evaluate(self, start: int, networks: list[Network], seeds: list[int]) -> tuple:
+    def evaluate(self, indices, networks: list[Network], seeds: list[int]) -> tuple:
+        """Evaluate ``networks``, candidates ``indices`` of the generation (named in errors)."""
         task = self.task
         if self.serial is None:
             try:
                 self.serial = SerialBackend(task)
             except Exception as e:
-                which = _candidates(start, start + len(networks))
-                return "failed", f"cannot make {task.env_id} in a worker for {which}: {e!r}{_FRESH_PROCESS}"
+                return "failed", f"cannot make {task.env_id} in a worker for {_candidates(indices)}: {e!r}{_FRESH_PROCESS}"
+        batched_failed = False
         if self.batched is not None and networks:
             try:  # bit-identical to the serial loop; on any failure that loop retries and reports
                 result = self.batched.evaluate(networks, seeds)
@@ -135,15 +170,21 @@ class Evaluator:
             except FitnessKeyError as e:
                 return "key_error", e.args[0] if e.args else repr(e)
             except Exception:
-                self.batched.close()
-                self.batched = None
+                batched_failed = True
+        fitnesses, steps = [], 0
         try:
-            result = self.serial.evaluate(networks, seeds, start=start)
+            for index, net in zip(indices, networks):
+                result = self.serial.evaluate([net], seeds, start=index)
+                fitnesses += result.fitnesses.tolist()
+                steps += result.steps
         except FitnessKeyError as e:
             return "key_error", e.args[0] if e.args else repr(e)
-        except EvaluationError as e:
+        except EvaluationError as e:  # the env fails, not the batched pass: batching stays
             return "failed", str(e)
-        return "ok", result.fitnesses.tolist(), result.steps
+        if batched_failed:  # the serial loop did what the batched pass could not: drop the latter
+            self.batched.close()
+            self.batched = None
+        return "ok", fitnesses, steps
 
     def close(self) -> None:
         if self.batched is not None:
@@ -152,7 +193,7 @@ class Evaluator:
             self.serial.close()
 
 
-def _raise_reply(reply: tuple) -> None:
+def raise_reply(reply: tuple) -> None:
     if reply[0] == "key_error":
         raise FitnessKeyError(reply[1])
     raise EvaluationError(reply[1])
@@ -172,8 +213,8 @@ def _worker_main(conn, task: EnvTask) -> None:
                 break
             if job is None:
                 break
-            start, networks, seeds = job
-            conn.send(("done", start, evaluator.evaluate(start, networks, seeds)))
+            indices, networks, seeds = job
+            conn.send(("done", indices[0], evaluator.evaluate(indices, networks, seeds)))
     finally:
         evaluator.close()
 
@@ -187,6 +228,7 @@ class _Worker:
         self.process.start()
         child.close()
         self.job: tuple | None = None
+        self.deadline = math.inf  # when the job's time is up (ProcessBackend's timeout)
         self.ready = False  # it has built its env (or failed to) and said so
 
     def kill(self) -> int | None:
@@ -218,17 +260,21 @@ def _shutdown_workers(workers: list, grace: float = 2.0) -> None:
 class ProcessBackend:
     """Evaluate a generation on a pool of ``workers`` processes on this machine (None: every CPU).
 
-    See the module docstring for the contract, the chunking, crash handling and the start method.
+    ``timeout``: seconds a worker may spend on one chunk (None: no limit); past it the worker is
+    killed and replaced as if it had died, and a candidate that takes longer again, alone, is
+    reported naming the env and the candidate. See the module docstring for the contract, the
+    chunking, crash handling and the start method.
     """
 
     name = "process"
 
-    def __init__(self, task: EnvTask, workers: int | None = None, start_method: str = "forkserver"):
+    def __init__(self, task: EnvTask, workers: int | None = None, start_method: str = "forkserver", timeout: float | None = None):
         methods = multiprocessing.get_all_start_methods()
         if start_method not in methods:
             raise ValueError(f"invalid start_method={start_method!r}: expected one of {', '.join(methods)} on this platform")
         self.task = task
         self.workers = check_workers(workers) or os.cpu_count() or 1
+        self.timeout = check_timeout(timeout)
         self.start_method = start_method
         self._ctx = multiprocessing.get_context(start_method)
         if start_method == "forkserver":  # imported once in the server, not in every worker
@@ -264,9 +310,12 @@ class ProcessBackend:
                 busy = [w for w in workers if w.job is not None]
                 if not busy:
                     continue
-                ready = set(wait([w.conn for w in busy] + [w.process.sentinel for w in busy]))
+                left = None if self.timeout is None else max(0.0, min(w.deadline for w in busy) - time.monotonic())
+                ready = set(wait([w.conn for w in busy] + [w.process.sentinel for w in busy], timeout=left))
                 for w in busy:
                     if w.conn not in ready and w.process.sentinel not in ready:
+                        if self.timeout is not None and time.monotonic() >= w.deadline:
+                            self._lost(workers.index(w), pending, timed_out=True)
                         continue
                     try:
                         if not w.conn.poll():
@@ -280,13 +329,13 @@ class ProcessBackend:
                         if message[1] is not None:
                             raise EvaluationError(f"a worker process cannot make {self.task.env_id}: {message[1]}{_FRESH_PROCESS}")
                         continue
-                    _, start, reply = message
-                    job_start, stop, _ = w.job
-                    assert start == job_start, "a worker answered for another chunk"
+                    _, first, reply = message
+                    indices, _ = w.job
+                    assert first == indices[0], "a worker answered for another chunk"
                     w.job = None
                     if reply[0] != "ok":
-                        _raise_reply(reply)
-                    fitnesses[start:stop] = reply[1]
+                        raise_reply(reply)
+                    fitnesses[list(indices)] = reply[1]
                     steps += reply[2]
         finally:
             # after an error or Ctrl-C, the workers still busy are stopped (and restarted by the
@@ -299,21 +348,24 @@ class ProcessBackend:
 
     def _send(self, i: int, job: tuple, networks, seeds, pending: deque) -> _Worker:
         w = self._workers[i]
-        start, stop, _ = job
+        indices, _ = job
         w.job = job
+        w.deadline = math.inf if self.timeout is None else time.monotonic() + self.timeout
         try:
-            w.conn.send((start, networks[start:stop], seeds))
+            w.conn.send((indices, [networks[c] for c in indices], seeds))
         except OSError:  # it died before taking the job
             self._lost(i, pending)
         return self._workers[i]
 
-    def _lost(self, i: int, pending: deque) -> None:
-        """Worker ``i`` died during its job: replace it; retry the job's candidates one by one, once."""
+    def _lost(self, i: int, pending: deque, timed_out: bool = False) -> None:
+        """Worker ``i`` died (or passed the timeout) during its job: replace it; retry the job's
+        candidates one by one, once."""
         w = self._workers[i]
-        start, stop, retry = w.job
+        indices, retry = w.job
         w.job = None
         code = w.kill()
-        if not w.ready:  # it died before it could evaluate anything: a replacement would too
+        what = f"took longer than timeout={self.timeout:g} s and was stopped" if timed_out else f"died (exit code {code})"
+        if not w.ready and not timed_out:  # it died before it could evaluate anything: a replacement would too
             self._workers[i] = None  # started again by the next evaluate
             raise EvaluationError(
                 f"a worker process for {self.task.env_id} exited while starting (exit code {code}), before evaluating "
@@ -323,136 +375,13 @@ class ProcessBackend:
             )
         self._workers[i] = _Worker(self._ctx, self.task)
         if retry:
-            raise EvaluationError(
-                f"evaluating candidate {start} on {self.task.env_id} failed twice: its worker process died (exit code {code})"
-            )
-        pending.extendleft((c, c + 1, True) for c in reversed(range(start, stop)))
+            hint = "; a step that never returns (or a far too small timeout) does this" if timed_out else ""
+            raise EvaluationError(f"evaluating candidate {indices[0]} on {self.task.env_id} failed twice: its worker process {what}{hint}")
+        pending.extendleft(((c,), True) for c in reversed(indices))
 
     def close(self) -> None:
         """Stop the worker processes (idempotent)."""
         self._finalizer()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-
-# --------------------------------------------------------------------------- Ray
-def _import_ray():
-    try:
-        import ray
-        import ray.exceptions
-    except ImportError as e:
-        raise ImportError(RAY_MISSING) from e
-    return ray
-
-
-class RayBackend:
-    """Evaluate a generation on ``workers`` Ray actors (None: every CPU of the cluster).
-
-    If Ray is already initialized in this process, that instance is used. Otherwise
-    ``address=None`` starts a local instance with ``workers`` CPUs, and ``"auto"`` or ``"HOST:PORT"``
-    connects to a running cluster (``ray start --head`` on one machine, ``ray start
-    --address=HOST:PORT`` on the others). Each actor takes one CPU and holds its env; ggp and the
-    env's package must be installed on every node. :meth:`close` kills the actors, and shuts Ray
-    down only if this backend started it.
-    """
-
-    name = "ray"
-
-    #: Chunks queued on an actor at once, so it starts the next as soon as one ends.
-    IN_FLIGHT = 2
-
-    def __init__(self, task: EnvTask, workers: int | None = None, address: str | None = None):
-        ray = self._ray = _import_ray()
-        workers = check_workers(workers)
-        self.task = task
-        self.started_ray = False
-        if not ray.is_initialized():
-            quiet = dict(log_to_driver=False, logging_level=logging.WARNING)
-            if address is None:
-                ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, **quiet)
-            else:
-                ray.init(address=address, **quiet)
-            self.started_ray = True
-        cpus = int(ray.cluster_resources().get("CPU", 0))
-        if cpus < 1:
-            raise RuntimeError("the Ray cluster has no CPU for the ray backend's actors")
-        if workers is not None and workers > cpus:  # the extra actors would wait forever for a CPU
-            warnings.warn(f"workers={workers} but the Ray cluster has {cpus} CPUs: using {cpus} actors", stacklevel=2)
-            workers = cpus
-        self.workers = workers or cpus
-        self._per_worker = chunks_per_worker(task)
-        self._actor_class = ray.remote(num_cpus=1, max_restarts=0)(Evaluator)
-        self._actors = [self._actor_class.remote(task) for _ in range(self.workers)]
-        self._answered: set[int] = set()  # id() of the actors that have finished a call
-        self._closed = False
-
-    def evaluate(self, networks: list[Network], seeds: list[int]) -> EvalResult:
-        if self._closed:
-            raise RuntimeError("this RayBackend is closed")
-        ray = self._ray
-        networks, seeds = list(networks), [int(s) for s in seeds]
-        fitnesses, steps = np.empty(len(networks)), 0
-        pending = chunks(len(networks), self.workers, self._per_worker)
-        in_flight: dict = {}  # ObjectRef -> (actor index, actor, job)
-        load = [0] * self.workers  # calls queued on each slot; a retry takes a slot alone
-        while pending or in_flight:
-            for i in range(self.workers):
-                while pending and load[i] < self.IN_FLIGHT and not (pending[0][2] and load[i]):
-                    start, stop, retry = job = pending.popleft()
-                    actor = self._actors[i]
-                    in_flight[actor.evaluate.remote(start, networks[start:stop], seeds)] = (i, actor, job)
-                    load[i] += self.IN_FLIGHT if retry else 1
-            done, _ = ray.wait(list(in_flight), num_returns=1)
-            for ref in done:
-                i, actor, (start, stop, retry) = in_flight.pop(ref)
-                load[i] -= self.IN_FLIGHT if retry else 1
-                try:
-                    reply = ray.get(ref)
-                except ray.exceptions.RayError as e:  # the actor died, or the call failed
-                    if retry:
-                        first_line = str(e).strip().splitlines()[0] if str(e).strip() else ""
-                        hint = "" if id(actor) in self._answered else "; it had not finished a call: making the env may be what fails"
-                        raise EvaluationError(
-                            f"evaluating candidate {start} on {self.task.env_id} failed twice: its Ray actor failed "
-                            f"({type(e).__name__}: {first_line}){hint}"
-                        ) from None
-                    if self._actors[i] is actor:  # not yet replaced for another of its calls
-                        self._replace(i)
-                    pending.extendleft((c, c + 1, True) for c in reversed(range(start, stop)))
-                    continue
-                self._answered.add(id(actor))
-                if reply[0] != "ok":
-                    _raise_reply(reply)
-                fitnesses[start:stop] = reply[1]
-                steps += reply[2]
-        return EvalResult(fitnesses, steps)
-
-    def _replace(self, i: int) -> None:
-        """A fresh actor in slot ``i``; calls still queued on the old one fail and are retried."""
-        old, self._actors[i] = self._actors[i], self._actor_class.remote(self.task)
-        self._answered.discard(id(old))
-        try:
-            self._ray.kill(old)
-        except Exception:
-            pass
-
-    def close(self) -> None:
-        """Kill the actors; shut Ray down if this backend started it (idempotent)."""
-        if self._closed:
-            return
-        self._closed = True
-        for actor in self._actors:
-            try:
-                self._ray.kill(actor)
-            except Exception:
-                pass
-        self._actors = []
-        if self.started_ray:
-            self._ray.shutdown()
 
     def __enter__(self):
         return self
