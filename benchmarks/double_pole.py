@@ -8,8 +8,9 @@
 section 4.2): a candidate plays one episode from the fixed start (the long pole at 0.07 rad); its
 fitness is the number of steps both poles stay up, at most 100,000; a run is solved in the first
 generation in which a candidate balances 100,000 steps. Evaluations count whole generations, the
-solving one included (the paper's figures count the networks evaluated, as ours; a solver found
-mid-generation would count a little less there). Our side is ``NEAT`` with the default
+solving one included; the note column also gives the count up to and including the first solver
+in its generation (the networks a run evaluates before it holds a solution, as an evaluator that
+stops at the solver counts). Our side is ``NEAT`` with the default
 ``NEATConfig`` (population 150) and ``network`` as given (``--network``, default
 ``feedforward``; the paper's networks could be recurrent); neat-python's is its stock XOR config
 (``shared/reference/neat-python/config-xor-feedforward``) with 6 inputs, 1 output and the
@@ -68,6 +69,7 @@ class Runs:
     failures: int = 0
     seconds: list = field(default_factory=list)
     generalization: list = field(default_factory=list)
+    to_solver: list = field(default_factory=list)  # per solved run: networks evaluated up to and including the first solver
 
     def row(self, budget: int) -> list[str]:
         solved = len(self.evaluations)
@@ -75,6 +77,8 @@ class Runs:
         if not solved:
             return [self.name, f"0/{n}", "-", "-", "-", f"{statistics.median(self.seconds):.1f}", f"none within {budget:,}"]
         gen = f"; generalization {statistics.mean(self.generalization):.0f}/625" if self.generalization else ""
+        if self.to_solver:
+            gen += f"; counted up to the first solver: mean {statistics.mean(self.to_solver):,.0f}"
         return [self.name, f"{solved}/{n}", f"{statistics.mean(self.evaluations):,.0f}", f"{statistics.median(self.evaluations):,.0f}",
                 f"{max(self.evaluations):,}", f"{statistics.median(self.seconds):.1f}", gen.lstrip("; ")]
 
@@ -128,6 +132,7 @@ def run_ours_markov(runs: int, max_generations: int, network: str) -> Runs:
             if result.fitnesses.max() >= SOLVED:
                 solved = True
                 out.evaluations.append((g + 1) * neat.config.pop_size)
+                out.to_solver.append(g * neat.config.pop_size + int(np.argmax(result.fitnesses >= SOLVED)) + 1)
                 break
             neat.tell(result.fitnesses)
         out.failures += not solved

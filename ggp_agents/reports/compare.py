@@ -218,9 +218,14 @@ def _overlay(ax, groups: list[Group], x_key: str, y_key: str) -> None:
         if len(series) == 1:
             ax.plot(*series[0], color=color, label=f"{group.label}: {group.entries[0].label}")
             continue
-        grid, mean, low, high, _ = band(series)
+        grid, mean, low, high, count = band(series)
         ax.fill_between(grid, low, high, color=color, alpha=0.2, linewidth=0)
-        ax.plot(grid, mean, color=color, label=f"{group.label}: mean of {len(series)} runs (band: min-max)")
+        every = count == len(series)
+        ax.plot(grid, np.where(every, mean, np.nan), color=color, label=f"{group.label}: mean of {len(series)} runs (band: min-max)")
+        if not every.all():  # past the end of a run the mean is over fewer runs: dashed, so it is not read as the group's
+            fewer = ~every | np.r_[~every[1:], False]  # joined to the solid line's last point
+            ax.plot(grid, np.where(fewer, mean, np.nan), color=color, linestyle="--", linewidth=1.0,
+                    label=f"{group.label}: mean of the runs still going")
 
 
 def _panels(groups: list[Group], x_key: str, panels: list[tuple[str, str]], title: str, path: Path, integer_y: bool = False) -> Path:

@@ -322,3 +322,29 @@ def test_xor_benchmark_out_writes_run_directories_that_ggp_runs_and_ggp_report_r
     assert main(["report", str(tmp_path / "xor" / "xor-*"), "--out", str(tmp_path / "report")]) == 0
     groups = {r["group"]: r for r in _table((tmp_path / "report" / "report.md").read_text(encoding="utf-8"), "Groups")}
     assert groups["NEAT"]["runs"] == groups["CNE"]["runs"] == "2"
+
+
+def test_a_groups_mean_is_solid_while_every_run_goes_on_and_dashed_after_one_ended():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from types import SimpleNamespace
+
+    import matplotlib.pyplot as plt
+
+    from ggp_agents.reports.compare import Group, _overlay
+
+    def entry(n, offset):
+        log = [{"generation": g, "best": float(g + offset)} for g in range(1, n + 1)]
+        return SimpleNamespace(run=SimpleNamespace(log=log), label=f"run{n}")
+
+    group = Group("k", "NEAT", [entry(5, 0.0), entry(3, 2.0)], {})
+    fig, ax = plt.subplots()
+    _overlay(ax, [group], "generation", "best")
+    solid, dashed = ax.lines
+    assert solid.get_linestyle() == "-" and dashed.get_linestyle() == "--"
+    ys = np.asarray(solid.get_ydata(), dtype=float)
+    assert ys[:3].tolist() == [2.0, 3.0, 4.0] and np.isnan(ys[3:]).all()  # the mean of both runs, where both go on
+    ys = np.asarray(dashed.get_ydata(), dtype=float)
+    assert np.isnan(ys[:2]).all() and ys[2:].tolist() == [4.0, 4.0, 5.0]  # joined at generation 3, then the longer run alone
+    plt.close(fig)
