@@ -39,7 +39,7 @@ from ggp_agents.reports._format import Document, column, duration, figure, gener
 from ggp_agents.reports.listing import RunFacts, run_facts
 from ggp_agents.reports.report import Run, heldout, load_run, write_report
 
-__all__ = ["NOT_THE_EXPERIMENT", "Group", "add_arguments", "band", "expand_runs", "group_runs", "run_command", "write_comparison"]
+__all__ = ["NOT_THE_EXPERIMENT", "Group", "add_arguments", "band", "expand_runs", "group_runs", "overlay", "run_command", "write_comparison"]
 
 FILES = "report_files"
 #: Training settings in which runs of one group may differ: the seed, the budgets (generations, time
@@ -207,8 +207,9 @@ def _when(row: dict | None, run: Run, confirmation: bool) -> str:
 _COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf")
 
 
-def _overlay(ax, groups: list[Group], x_key: str, y_key: str) -> None:
-    """Each group's curve of ``y_key`` against ``x_key``: one line for a run alone, mean and min-max band for several."""
+def overlay(ax, groups: list[Group], x_key: str, y_key: str) -> None:
+    """Each group's curve of ``y_key`` against ``x_key`` on ``ax``: one line for a run alone; for several, a min-max
+    band and their mean, solid while every run goes on and dashed past the end of one."""
     for i, group in enumerate(groups):
         color = _COLORS[i % len(_COLORS)]
         series = [(column(e.run.log, x_key), column(e.run.log, y_key)) for e in group.entries]
@@ -232,7 +233,7 @@ def _panels(groups: list[Group], x_key: str, panels: list[tuple[str, str]], titl
     fig = figure(9.0, 3.8)
     axes = fig.subplots(1, len(panels), squeeze=False)[0]
     for ax, (y_key, label) in zip(axes, panels):
-        _overlay(ax, groups, x_key, y_key)
+        overlay(ax, groups, x_key, y_key)
         if x_key == "generation":
             generation_axis(ax)
         else:

@@ -332,7 +332,7 @@ def test_a_groups_mean_is_solid_while_every_run_goes_on_and_dashed_after_one_end
 
     import matplotlib.pyplot as plt
 
-    from ggp_agents.reports.compare import Group, _overlay
+    from ggp_agents.reports.compare import Group, overlay
 
     def entry(n, offset):
         log = [{"generation": g, "best": float(g + offset)} for g in range(1, n + 1)]
@@ -340,7 +340,7 @@ def test_a_groups_mean_is_solid_while_every_run_goes_on_and_dashed_after_one_end
 
     group = Group("k", "NEAT", [entry(5, 0.0), entry(3, 2.0)], {})
     fig, ax = plt.subplots()
-    _overlay(ax, [group], "generation", "best")
+    overlay(ax, [group], "generation", "best")
     solid, dashed = ax.lines
     assert solid.get_linestyle() == "-" and dashed.get_linestyle() == "--"
     ys = np.asarray(solid.get_ydata(), dtype=float)
