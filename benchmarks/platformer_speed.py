@@ -32,7 +32,6 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -45,23 +44,14 @@ def child(what: str, steps: int, generations: int, workers: int) -> dict:
     """One measurement in this process (run with PYTHONPATH set to the tree measured)."""
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
-    import gymnasium as gym
-    import numpy as np
 
     import ggp_envs
 
     where = str(Path(ggp_envs.__file__).resolve().parent.parent)
     if what == "env":
-        env = gym.make("ggp/Platformer-v0", disable_env_checker=True)
-        env.reset(seed=0)
-        actions = np.random.default_rng(0).integers(7, size=steps).tolist()
-        step, reset = env.step, env.reset
-        t0 = time.perf_counter()
-        for a in actions:
-            _, _, terminated, truncated, _ = step(a)
-            if terminated or truncated:
-                reset()
-        return {"steps_per_s": steps / (time.perf_counter() - t0), "tree": where}
+        from envs import steps_per_second  # benchmarks/envs.py: its random-action loop, on the tree measured
+
+        return {"steps_per_s": steps_per_second("ggp/Platformer-v0", {"disable_env_checker": True}, steps, 0), "tree": where}
     import ggp_agents
 
     backend = what.split(":", 1)[1]
