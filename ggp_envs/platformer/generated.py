@@ -18,12 +18,16 @@ __all__ = ["MAX_LEVEL_INDEX", "PlatformerGenEnv"]
 MAX_LEVEL_INDEX = 2**31 - 1  # level indices are 0 .. this
 
 
-def _shared(name: str) -> str:
-    """Section ``name`` of PlatformerEnv's spec sheet, heading included, as indented docstring text."""
+def _shared(name: str, blocks: int | None = None) -> str:
+    """Section ``name`` of PlatformerEnv's spec sheet, heading included, as indented docstring text;
+    with ``blocks``, only its first ``blocks`` blank-line-separated blocks (the heading is one)."""
     doc = inspect.cleandoc(PlatformerEnv.__doc__)
     start = doc.index(f"## {name}\n")
     end = doc.find("\n## ", start + 1)
-    return "\n    ".join(doc[start : end if end >= 0 else None].splitlines())
+    section = doc[start : end if end >= 0 else None].rstrip("\n")
+    if blocks is not None:
+        section = "\n\n".join(section.split("\n\n")[:blocks])
+    return "\n    ".join(section.splitlines())
 
 
 class PlatformerGenEnv(PlatformerEnv):
@@ -50,16 +54,7 @@ class PlatformerGenEnv(PlatformerEnv):
 
     {_shared("Observation Space")}
 
-    ## Rewards
-
-    - Progress: ``+100 * (new best x - old best x) / (flag x - start x)`` for reaching a new
-      best x position, so a run from the start to the flag earns 100 and walking back and
-      forth earns nothing.
-    - Time: ``-0.01`` every step.
-    - Coin: ``+1`` per coin (touched or bumped out of a ``?`` block).
-    - Stomp: ``+1`` per enemy stomped.
-    - Death: ``-25`` for falling into a pit, touching spikes or touching an enemy from the side.
-    - Flag: ``+50`` for reaching the flag pole.
+    {_shared("Rewards", blocks=2)}
 
     As on ``ggp/Platformer-v0``, an episode that reaches the flag returns about 150 (less the
     time, plus coins and stomps); one that does not returns less than 125, since a generated
