@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from small_runs import train_small  # tests/agents/small_runs.py (pytest puts this folder on sys.path)
 
-import ggp_agents
 from ggp_agents.cli import main
 from ggp_agents.reports import compare
 from ggp_agents.reports.compare import Entry, band, group_runs, write_comparison
@@ -30,21 +30,14 @@ def number(x, digits: int = 6) -> str:
     return f"{x:,}" if isinstance(x, int) else format(float(x), f".{digits}g")
 
 
-def _train(path: Path, env_id: str = "CartPole-v1", algorithm: str = "neat", **kw) -> Path:
-    settings = dict(pop_size=20, generations=3, episodes=1, heldout_episodes=3, out=path, progress=False)
-    settings.update(kw)
-    ggp_agents.train(env_id, algorithm, **settings)
-    return path
-
-
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     base = tmp_path_factory.mktemp("runs")
     return {
-        "neat-0": _train(base / "cartpole-neat-0", seed=0),
-        "neat-1": _train(base / "cartpole-neat-1", seed=1),
-        "cne": _train(base / "cartpole-cne", algorithm="cne", seed=0),
-        "flappy": _train(base / "flappy", "ggp/FlappyBird-v0", generations=2),
+        "neat-0": train_small(base / "cartpole-neat-0", seed=0),
+        "neat-1": train_small(base / "cartpole-neat-1", seed=1),
+        "cne": train_small(base / "cartpole-cne", algorithm="cne", seed=0),
+        "flappy": train_small(base / "flappy", env_id="ggp/FlappyBird-v0", generations=2),
     }
 
 

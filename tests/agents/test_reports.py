@@ -14,8 +14,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium import spaces
+from small_runs import train_small  # tests/agents/small_runs.py (pytest puts this folder on sys.path)
 
-import ggp_agents
 from ggp_agents.champion import load_champion, save_champion
 from ggp_agents.envs import make_env
 from ggp_agents.evaluation import run_episode
@@ -57,20 +57,13 @@ if NO_RENDER_ID not in gym.registry:
 
 
 # ------------------------------------------------------------------------------ fixtures
-def _train(path: Path, algorithm: str, env_id: str = "CartPole-v1", **kw) -> Path:
-    settings = dict(pop_size=20, generations=3, episodes=1, heldout_episodes=3, out=path, progress=False)
-    settings.update(kw)
-    ggp_agents.train(env_id, algorithm, **settings)
-    return path
-
-
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     base = tmp_path_factory.mktemp("runs")
     return {
-        "neat": _train(base / "neat", "neat"),
-        "cne": _train(base / "cne", "cne"),
-        "norender": _train(base / "norender", "cne", NO_RENDER_ID, pop_size=4, generations=1, heldout_episodes=0),
+        "neat": train_small(base / "neat", "neat"),
+        "cne": train_small(base / "cne", "cne"),
+        "norender": train_small(base / "norender", "cne", NO_RENDER_ID, pop_size=4, generations=1, heldout_episodes=0),
     }
 
 
