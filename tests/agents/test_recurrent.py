@@ -109,11 +109,15 @@ def test_every_backend_gives_the_serial_fitnesses_for_recurrent_networks(env_id,
     serial = SerialBackend(task)
     nets = recurrent_population(serial.adapter.n_inputs, serial.adapter.n_outputs)
     assert any(n.is_recurrent for n in nets)
-    other = make_backend(backend, task, workers=None if backend == "batched" else 2)
+    assert_matches_serial(serial, make_backend(backend, task, workers=None if backend == "batched" else 2), nets)
+
+
+def assert_matches_serial(serial, other, nets) -> None:
+    """``other`` gives ``serial``'s fitnesses (bit for bit) and steps on one generation's seeds; closes both."""
     try:
         seeds = generation_seeds(3, 1, 2)
         a, b = serial.evaluate(nets, seeds), other.evaluate(nets, seeds)
-        assert a.fitnesses.tolist() == b.fitnesses.tolist() and a.steps == b.steps
+        assert a.fitnesses.tobytes() == b.fitnesses.tobytes() and a.steps == b.steps
     finally:
         other.close()
         serial.close()
@@ -134,13 +138,7 @@ def test_a_slots_recurrent_state_starts_over_with_each_queued_episode(env_id):
     assert sum(n.is_recurrent for n in nets) >= len(nets) // 2
     other = make_backend("batched", task)
     other.width, other.tail, other.slots = 5, 0, 5
-    try:
-        seeds = generation_seeds(3, 1, 2)
-        a, b = serial.evaluate(nets, seeds), other.evaluate(nets, seeds)
-        assert a.fitnesses.tobytes() == b.fitnesses.tobytes() and a.steps == b.steps
-    finally:
-        other.close()
-        serial.close()
+    assert_matches_serial(serial, other, nets)
 
 
 def test_recurrent_runs_train_resume_and_write_champions_every_tool_reads(tmp_path):
