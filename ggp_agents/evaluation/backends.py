@@ -94,15 +94,22 @@ def resolve_backend_name(name: str, task: EnvTask) -> str:
     """The backend ``name`` stands for on ``task``: ``"auto"`` is ``"selfplay"`` for a two-player
     id, ``"process"`` where :func:`auto_workers` gives a pool, else ``"batched"`` (see the module
     docstring)."""
+    return _resolve(name, task)[0]
+
+
+def _resolve(name: str, task: EnvTask) -> tuple[str, int | None]:
+    """:func:`resolve_backend_name` and, where ``auto`` chose a process pool, its size (the load
+    is read once, so the name and the size agree)."""
     if name not in CHOICES:
         raise ValueError(f"unknown backend {name!r}: expected one of {', '.join(CHOICES)}")
     if task.env.two_player:
         if name not in ("auto", "serial"):
             raise ValueError(f"self-play ({task.env_id}) evaluates serially: use backend='serial', not {name!r}")
-        return "selfplay"
+        return "selfplay", None
     if name == "auto":
-        return "process" if auto_workers(task) else "batched"
-    return name
+        pool = auto_workers(task)
+        return ("process", pool) if pool else ("batched", None)
+    return name, None
 
 
 def make_backend(
@@ -116,11 +123,11 @@ def make_backend(
     its share of a generation before it is replaced (None: no limit; the other backends run in
     this process and ignore it). A two-player id's task gets the self-play backend.
     """
-    resolved = resolve_backend_name(name, task)
+    resolved, pool = _resolve(name, task)
     workers = check_workers(workers)
     timeout = check_timeout(timeout)
-    if name == "auto" and resolved == "process" and workers is None:
-        workers = auto_workers(task)
+    if workers is None and pool is not None:
+        workers = pool
     if address is not None and resolved != "ray":
         raise ValueError(f"address={address!r} is for the ray backend only, not {name!r}")
     if resolved == "selfplay":
