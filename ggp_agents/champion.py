@@ -31,8 +31,6 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from ggp_agents import __version__
 from ggp_agents.allowed_imports import check_env_id
 from ggp_agents.config import atomic_write_text, read_json_object, strict_dumps
@@ -138,11 +136,7 @@ def load_champion(path: str | os.PathLike) -> Champion:
             raise ValueError(f"{path}: field {name!r} must be {what}, found {type(value).__name__} {value!r:.80}")
     check_env_id(data["env_id"], path)  # a "module:Id" from a file imports only what the user allowed
     try:
-        network = Network.from_dict(data["network"])
+        network = Network.from_dict(data["network"])  # finite weights only
     except ValueError as e:
-        raise ValueError(f"{path}: field 'network': {e}") from None
-    for part in ("weights", "biases", "recurrent"):
-        for i, array in enumerate(getattr(network, part) or ()):
-            if not np.isfinite(array).all():
-                raise ValueError(f"{path}: field 'network.{part}[{i}]' holds NaN or infinite values; a champion's weights must be finite numbers")
+        raise ValueError(f"{path}: {e}" if str(e).startswith("field ") else f"{path}: field 'network': {e}") from None
     return Champion(data, network, path)

@@ -247,7 +247,7 @@ class Network:
             weights = tuple(ws)
             n_nodes = widths - n_in
             recurrent = tuple(np.asarray(r, dtype=np.float64).reshape(n_nodes, len(b)) for r, b in zip(d.get("recurrent", ()), d["biases"]))
-            return cls(
+            network = cls(
                 n_inputs=n_in,
                 n_outputs=int(d["n_outputs"]),
                 weights=weights,
@@ -259,3 +259,8 @@ class Network:
             )
         except (KeyError, TypeError, ValueError) as e:
             raise ValueError(f"not a valid network description: {e}") from e
+        for part in ("weights", "biases", "recurrent"):
+            for i, array in enumerate(getattr(network, part)):
+                if not np.isfinite(array).all():
+                    raise ValueError(f"field 'network.{part}[{i}]' holds NaN or infinite values; a network's weights must be finite numbers")
+        return network

@@ -156,7 +156,12 @@ class SelfPlayBackend:
         return {"hall_of_fame": self.hall_of_fame.state_dict()}
 
     def load_state_dict(self, state: dict) -> None:
-        self.hall_of_fame.load_state_dict(state["hall_of_fame"])
+        """The state of :meth:`state_dict`, validated (a ValueError names the bad field; see
+        :meth:`HallOfFame.load_state_dict`); its networks must fit this game's sizes."""
+        if not isinstance(state, dict) or set(state) != {"hall_of_fame"}:
+            found = f"the fields {sorted(state)}" if isinstance(state, dict) else type(state).__name__
+            raise ValueError(f"a self-play state is an object with the one field 'hall_of_fame', found {found}")
+        self.hall_of_fame.load_state_dict(state["hall_of_fame"], self.adapter.n_inputs, self.adapter.n_outputs)
 
     def close(self) -> None:
         self._closed = True

@@ -265,7 +265,11 @@ class _Run:
         cfg, strategy = self.cfg, self.strategy
         backend = self.backend = make_backend(cfg.backend, self.task, workers=cfg.workers, address=cfg.address, timeout=cfg.worker_timeout)
         if self._backend_state is not None and hasattr(backend, "load_state_dict"):
-            backend.load_state_dict(self._backend_state)
+            try:
+                backend.load_state_dict(self._backend_state)
+            except ValueError as e:
+                backend.close()
+                raise ValueError(f"{self.files.loaded_from}: field 'backend' is not a {backend.name} state this ggp reads: {e}") from None
         self.snapshot()
         bar = _progress(cfg, self.progress, strategy.generation)
         stopped_by = None

@@ -4,6 +4,7 @@ Every run has a fixed seed and a small budget; only the serial evaluator exists 
 """
 
 import json
+import shutil
 
 import gymnasium as gym
 import numpy as np
@@ -135,6 +136,55 @@ def test_interrupted_run_resumes_to_the_uninterrupted_result_hall_of_fame_includ
     resume(run_dir)
     assert untimed(read_log(run_dir)) == untimed(read_log(reference))
     assert json.loads((run_dir / "champion.json").read_text())["network"] == json.loads((reference / "champion.json").read_text())["network"]
+
+
+
+def _corrupt_members(edit):
+    def apply(hof):
+        edit(hof["members"][0])
+    return apply
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda hof: hof.pop("offered"), r"hall_of_fame\.offered must be a whole number >= 0, found None"),
+        (lambda hof: hof.update(members={"a": 1}), r"hall_of_fame\.members must be an array"),
+        (lambda hof: hof.update(offered=1), r"hall_of_fame\.members holds 5 champions but only 1 were offered"),
+        (_corrupt_members(lambda m: m.pop("network")), r"hall_of_fame\.members\[0\] must be an object with the fields 'generation' and 'network'"),
+        (_corrupt_members(lambda m: m.update(generation=-4)), r"hall_of_fame\.members\[0\]\.generation must be a whole number >= 0, found -4"),
+        (_corrupt_members(lambda m: m["network"]["biases"][0].__setitem__(0, "NaN")),
+         r"hall_of_fame\.members\[0\]\.network: field 'network\.biases\[0\]' holds NaN or infinite values"),
+        (_corrupt_members(lambda m: m["network"].update(n_inputs=3)), r"hall_of_fame\.members\[0\]\.network: not a valid network description"),
+    ],
+)
+def test_a_corrupt_hall_of_fame_in_a_checkpoint_is_an_error_naming_the_file_and_field(reference, tmp_path, edit, message):
+    run_dir = tmp_path / "run"
+    shutil.copytree(reference, run_dir)
+    newest = max((run_dir / "checkpoints").glob("checkpoint-*.json"))
+    data = json.loads(newest.read_text())
+    edit(data["backend"]["hall_of_fame"])
+    newest.write_text(json.dumps(data))
+    def kept():  # what the run has made so far (config.json takes the new stop setting)
+        return {p.name: p.read_bytes() for p in run_dir.rglob("*") if p.is_file() and p.name not in ("run.lock", "config.json")}
+
+    before = kept()
+    with pytest.raises(ValueError, match=rf"{newest.name}: field 'backend' is not a selfplay state this ggp reads: {message}"):
+        resume(run_dir, generations=6)
+    assert kept() == before  # nothing rewritten or deleted
+
+
+def test_hall_of_fame_members_must_fit_the_game_and_a_bad_state_changes_nothing():
+    hof = HallOfFame(size=3)
+    hof.offer(0, random_network(0))
+    state = json.loads(json.dumps(hof.state_dict()))
+    other = HallOfFame(size=3)
+    other.offer(5, random_network(1))
+    with pytest.raises(ValueError, match=r"hall_of_fame\.members\[0\]\.network has n_inputs=7; this run's game needs 8"):
+        other.load_state_dict(state, n_inputs=8, n_outputs=3)
+    assert [g for g, _ in other.members] == [5] and other.offered == 1
+    other.load_state_dict(state, n_inputs=7, n_outputs=3)
+    assert [g for g, _ in other.members] == [0]
 
 
 # ------------------------------------------------------------------- matches, fitness
