@@ -56,7 +56,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ggp_agents.envs import exact_vector_class, make_vector_env, plain_time_limit
-from ggp_agents.evaluation.core import EnvTask, EvalResult, EvaluationError, FitnessKeyError, episode_fitness, missing_fitness_key
+from ggp_agents.evaluation.core import EnvTask, EvalResult, EvaluationError, FitnessKeyError, check_time, episode_fitness, missing_fitness_key
 from ggp_agents.evaluation.rollout import Episodes, activate_rows, argmax0, argmax_list, lockstep
 from ggp_agents.network import Network, NetworkRows, stack
 
@@ -201,6 +201,7 @@ class BatchedBackend:
         actions = np.full(W, start, dtype=np.int64)  # slots not computed keep a valid action
         S = rows.initial_state()  # recurrent networks' states, a column per slot computed; None if feed-forward
         while queued < N or n_live > self.tail:
+            check_time()
             V = obs.T  # feature-major; float32 values, as SpaceAdapter.encode gives them
             if computed is None:
                 np.add(argmax0(rows.activate_columns(V, S)), start, out=actions)
@@ -277,6 +278,7 @@ class BatchedBackend:
         totals, elapsed = [0.0] * W, [0] * W
         live = list(range(W))
         while live and (queued < N or len(live) > PER_ROW):
+            check_time()
             actions = (argmax0(rows.activate_columns(X.T, S)) + start).tolist()
             keep, new = [], []
             for j in live:

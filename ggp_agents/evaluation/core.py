@@ -3,10 +3,21 @@
 An :class:`EnvTask` is everything a backend (or a worker process) needs to build its env:
 the resolved env (:class:`~ggp_agents.envs.EnvRef`), the fitness key and the output
 activation the networks were compiled with. Plain, picklable data.
+
+**A time budget** (:func:`time_budget`): the trainer evaluates a generation inside
+``with time_budget(deadline):``; the loops that step envs in this process (the lockstep core, the
+batched backend's vector and slot phases) call :func:`check_time` once per step, and the process
+and Ray backends wait for their workers no longer than :func:`time_left`. Past the deadline they
+raise :class:`OutOfTime`, a ``BaseException`` like ``KeyboardInterrupt``, so no retry catches it;
+busy workers are stopped. Outside a budget (workers, ``ggp eval``, the held-out run) nothing is cut.
 """
 
 from __future__ import annotations
 
+import contextlib
+import time
+from collections.abc import Callable, Iterator
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 
 import gymnasium as gym
@@ -15,7 +26,10 @@ import numpy as np
 from ggp_agents.envs import EnvRef, make_env, resolve
 from ggp_agents.spaces import SpaceAdapter
 
-__all__ = ["EnvTask", "EvalResult", "EvaluationError", "FitnessKeyError", "episode_fitness", "missing_fitness_key"]
+__all__ = [
+    "EnvTask", "EvalResult", "EvaluationError", "FitnessKeyError", "OutOfTime", "check_time", "episode_fitness", "missing_fitness_key",
+    "time_budget", "time_left",
+]
 
 
 class EvaluationError(RuntimeError):
@@ -24,6 +38,48 @@ class EvaluationError(RuntimeError):
 
 class FitnessKeyError(ValueError):
     """The chosen ``fitness_key`` is not in the env's final ``info`` (a setting error, not retried)."""
+
+
+class OutOfTime(BaseException):
+    """The deadline of the :func:`time_budget` an evaluation runs in has passed: the evaluation is
+    abandoned (not an error of the env: a ``BaseException``, so no retry catches it)."""
+
+
+#: The budget evaluations in this thread run in: ``(deadline, clock)``, or None (no limit).
+_BUDGET: ContextVar[tuple[float, Callable[[], float]] | None] = ContextVar("ggp_time_budget", default=None)
+
+
+@contextlib.contextmanager
+def time_budget(deadline: float | None, clock: Callable[[], float] = time.perf_counter) -> Iterator[None]:
+    """Evaluations inside raise :class:`OutOfTime` once ``clock()`` reaches ``deadline`` (None: no limit).
+
+    ``clock`` is the clock ``deadline`` is read on (a test may pass a counter, for a cut at a
+    chosen step); see the module docstring for where the budget is checked.
+    """
+    token = _BUDGET.set(None if deadline is None else (float(deadline), clock))
+    try:
+        yield
+    finally:
+        _BUDGET.reset(token)
+
+
+def check_time() -> None:
+    """Raise :class:`OutOfTime` if the current :func:`time_budget` has run out (else nothing)."""
+    budget = _BUDGET.get()
+    if budget is not None and budget[1]() >= budget[0]:
+        raise OutOfTime
+
+
+def time_left() -> float | None:
+    """Seconds left in the current :func:`time_budget`, None outside one; raises :class:`OutOfTime`
+    when none are left."""
+    budget = _BUDGET.get()
+    if budget is None:
+        return None
+    left = budget[0] - budget[1]()
+    if left <= 0:
+        raise OutOfTime
+    return left
 
 
 def episode_fitness(total: float, info: dict, fitness_key: str | None, where: str) -> float:

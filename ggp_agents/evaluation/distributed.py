@@ -1,7 +1,7 @@
 """A generation evaluated on a Ray cluster: :class:`RayBackend`, one Ray actor per worker.
 
 The same contract, worker side (:class:`~ggp_agents.evaluation.parallel.Evaluator`: envs built
-once and kept, every chunk batched), dealt chunks, crash retry and ``timeout`` as
+once and kept, every chunk batched), dealt chunks, crash retry, ``timeout`` and time budget as
 :class:`~ggp_agents.evaluation.parallel.ProcessBackend` (see :mod:`ggp_agents.evaluation.parallel`);
 Ray is imported only when a RayBackend is made.
 
@@ -18,7 +18,7 @@ import warnings
 
 import numpy as np
 
-from ggp_agents.evaluation.core import EnvTask, EvalResult, EvaluationError
+from ggp_agents.evaluation.core import EnvTask, EvalResult, EvaluationError, time_left
 from ggp_agents.evaluation.parallel import Evaluator, check_timeout, check_workers, chunks, chunks_per_worker, raise_reply
 from ggp_agents.network import Network
 
@@ -82,13 +82,22 @@ class RayBackend:
     def evaluate(self, networks: list[Network], seeds: list[int]) -> EvalResult:
         if self._closed:
             raise RuntimeError("this RayBackend is closed")
-        ray = self._ray
         networks, seeds = list(networks), [int(s) for s in seeds]
-        fitnesses, steps = np.empty(len(networks)), 0
+        fitnesses = np.empty(len(networks))
         pending = chunks(len(networks), self.workers, self._per_worker)
         in_flight: dict = {}  # ObjectRef -> (actor index, actor, job, deadline)
         load = [0] * self.workers  # calls queued on each slot; a retry takes a slot alone
         last = [0.0] * self.workers  # the deadline of the slot's last call: the next starts after it
+        try:
+            return self._run(networks, seeds, fitnesses, pending, in_flight, load, last)
+        finally:
+            # after an error, Ctrl-C or the time budget's end, actors still busy are replaced, so no
+            # stale answer can reach a later generation and no actor goes on with abandoned work
+            for i in sorted({i for i, actor, *_ in in_flight.values() if self._actors[i] is actor}):
+                self._replace(i)
+
+    def _run(self, networks, seeds, fitnesses, pending, in_flight: dict, load: list, last: list) -> EvalResult:
+        ray, steps = self._ray, 0
         while pending or in_flight:
             for i in range(self.workers):
                 while pending and load[i] < self.IN_FLIGHT and not (pending[0][1] and load[i]):
@@ -100,7 +109,10 @@ class RayBackend:
                     in_flight[ref] = (i, actor, job, deadline)
                     load[i] += self.IN_FLIGHT if retry else 1
             left = None if self.timeout is None else max(0.0, min(d for *_, d in in_flight.values()) - time.monotonic())
-            done, _ = ray.wait(list(in_flight), num_returns=1, timeout=left)
+            budget = time_left()  # the run's time budget: past it, OutOfTime
+            done, _ = ray.wait(list(in_flight), num_returns=1, timeout=budget if left is None else left if budget is None else min(left, budget))
+            if not done and (left is None or budget is not None and budget < left):
+                continue  # the budget's end, not a call's timeout: time_left raises OutOfTime
             if not done:  # the earliest deadline passed: that call's actor is replaced, its chunk retried
                 ref = min(in_flight, key=lambda r: in_flight[r][3])
                 i, actor, (indices, retry), _ = in_flight.pop(ref)

@@ -26,7 +26,10 @@ the work itself (a vector env's fixed cost per lockstep step is paid once per ch
 A worker that dies (a segfault, ``os._exit``) or, with a ``timeout``, takes longer than that on
 one chunk (a step that never returns) does not hang or lose the run: it is killed and replaced,
 and each candidate of its chunk is retried once, alone, on the new worker; a candidate whose
-worker dies or times out again is reported with the env id and the candidate index.
+worker dies or times out again is reported with the env id and the candidate index. Inside a
+run's time budget (:func:`~ggp_agents.evaluation.core.time_budget`) the main process waits no
+longer than the budget: past it the busy workers are stopped (Ray: replaced) and
+:class:`~ggp_agents.evaluation.core.OutOfTime` is raised.
 
 >>> from ggp_agents.evaluation.backends import make_backend              # doctest: +SKIP
 >>> from ggp_agents.evaluation.core import EnvTask                         # doctest: +SKIP
@@ -60,7 +63,7 @@ from multiprocessing.connection import wait
 import numpy as np
 
 from ggp_agents.evaluation.batched import BatchedBackend
-from ggp_agents.evaluation.core import EnvTask, EvalResult, EvaluationError, FitnessKeyError
+from ggp_agents.evaluation.core import EnvTask, EvalResult, EvaluationError, FitnessKeyError, time_left
 from ggp_agents.evaluation.serial import SerialBackend
 from ggp_agents.network import Network
 
@@ -311,6 +314,8 @@ class ProcessBackend:
                 if not busy:
                     continue
                 left = None if self.timeout is None else max(0.0, min(w.deadline for w in busy) - time.monotonic())
+                budget = time_left()  # the run's time budget: past it, OutOfTime (the busy workers are stopped below)
+                left = budget if left is None else left if budget is None else min(left, budget)
                 ready = set(wait([w.conn for w in busy] + [w.process.sentinel for w in busy], timeout=left))
                 for w in busy:
                     if w.conn not in ready and w.process.sentinel not in ready:
@@ -338,7 +343,7 @@ class ProcessBackend:
                     fitnesses[list(indices)] = reply[1]
                     steps += reply[2]
         finally:
-            # after an error or Ctrl-C, the workers still busy are stopped (and restarted by the
+            # after an error, Ctrl-C or the time budget's end, the workers still busy are stopped (and restarted by the
             # next evaluate), so no stale answer can reach a later generation
             for i, w in enumerate(workers):
                 if w is not None and w.job is not None:

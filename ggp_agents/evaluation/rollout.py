@@ -15,7 +15,9 @@ results agree bit for bit:
 - **the time limit**: a row whose episode has run ``limit`` steps is truncated, as Gymnasium's
   ``TimeLimit`` does (for envs stepped unwrapped);
 - **the end**: ``finish(row, total, steps, info)`` when a row's episode ends, where the caller
-  records its fitness (:func:`~ggp_agents.evaluation.core.episode_fitness`).
+  records its fitness (:func:`~ggp_agents.evaluation.core.episode_fitness`);
+- **the time budget**: before each step, :func:`~ggp_agents.evaluation.core.check_time` (a run's
+  ``time_limit`` cuts a generation between two steps).
 
 It also holds the pieces the batched policies share: :func:`argmax0` and :func:`argmax_list`
 (the first largest, as ``np.argmax``) and :func:`activate_rows` (networks' sums in plain Python
@@ -30,7 +32,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from ggp_agents.evaluation.core import EvalResult
+from ggp_agents.evaluation.core import EvalResult, check_time
 from ggp_agents.network import ACTIVATIONS, Network
 
 __all__ = ["Episodes", "activate_rows", "argmax0", "argmax_list", "lockstep"]
@@ -62,6 +64,7 @@ def lockstep(
     elapsed = [0] * len(rows) if elapsed is None else list(elapsed)
     taken = 0
     while rows:
+        check_time()
         actions = act(rows, obs)
         keep = []
         for i, (r, step, a) in enumerate(zip(rows, steps, actions)):

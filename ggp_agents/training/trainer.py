@@ -19,6 +19,15 @@ A backend may keep state of its own, such as self-play's hall of fame: the loop 
 A checkpoint holds the state after the last complete generation, so Ctrl-C in the middle of one
 loses only that generation's work.
 
+``time_limit`` is honoured within a generation: the generation's evaluations run in a
+:func:`~ggp_agents.evaluation.core.time_budget` whose clock is the run's training time, and one
+still running at the limit is cut between two env steps (process and Ray workers are stopped) and
+discarded. The run goes back to the state after the last complete generation, writes its
+checkpoint and stops with ``stopped_by="time_limit"``, so a resume with a longer limit gives the
+uninterrupted run's result. The champion's held-out episodes at the end are not cut (they are its
+judgement, and finish in their own time). A run cut before its first generation finishes has no
+champion: :class:`NoChampionError`, saying how to resume.
+
 :func:`train` and :func:`resume` hold the run directory's lock while they write
 (:mod:`~ggp_agents.training.lock`: one writer per directory); ``train`` gives the run its id, and
 ``resume`` loads only that run's checkpoints (:mod:`~ggp_agents.training.files`). The champion is
@@ -45,10 +54,10 @@ import numpy as np
 
 from ggp_agents.allowed_imports import check_env_id
 from ggp_agents.champion import save_champion
-from ggp_agents.config import atomic_write_text, decode_nonfinite, strict_dumps
+from ggp_agents.config import atomic_write_text, decode_nonfinite, loads_checked, strict_dumps
 from ggp_agents.envs import TWO_PLAYER, agent_spaces, resolve
 from ggp_agents.evaluation.backends import make_backend
-from ggp_agents.evaluation.core import EnvTask, EvaluationError, FitnessKeyError
+from ggp_agents.evaluation.core import EnvTask, EvaluationError, FitnessKeyError, OutOfTime, time_budget
 from ggp_agents.evaluation.serial import evaluate_candidate
 from ggp_agents.selfplay import SelfPlayConfig, SelfPlayTask
 from ggp_agents.spaces import SpaceAdapter
@@ -59,11 +68,16 @@ from ggp_agents.training.files import RunFiles
 from ggp_agents.training.lock import RunLock
 from ggp_agents.training.seeds import generation_seeds, heldout_seeds
 
-__all__ = ["TrainResult", "resume", "train"]
+__all__ = ["NoChampionError", "TrainResult", "resume", "train"]
 
 #: The settings a config.json written before they existed implies: that version's rules (the best by
 #: training fitness, ties on validation; a stop on a generation's best training fitness).
 _EARLIER_SETTINGS = {"validation_top": 0, "confirmation_episodes": 0}
+
+
+class NoChampionError(EvaluationError):
+    """A run ended without a champion: no candidate had a finite fitness, or the time limit passed
+    before the first generation finished."""
 
 
 @dataclass
@@ -187,7 +201,8 @@ class _Run:
         self.champions = ChampionPolicy(self.strategy, cfg.seed, cfg.validation_episodes, cfg.validation_top, cfg.confirmation_episodes,
                                         validate=not env.two_player)
         self._last_row = None
-        self.backend = None  # made by loop(); may carry state of its own (state_dict/load_state_dict)
+        self.backend = None  # made by generations(); may carry state of its own (state_dict/load_state_dict)
+        self._generation_start = time.perf_counter()  # when the generation running now started
         self._backend_state = None
 
     # ------------------------------------------------------------------ files
@@ -262,6 +277,31 @@ class _Run:
         return None
 
     def loop(self) -> TrainResult:
+        """Generations until a stop (a generation still running at ``time_limit`` is cut: :meth:`cut`),
+        then the champion's held-out episodes, which are outside the time budget: never cut."""
+        with time_budget(self.cfg.time_limit, self.training_time):
+            stopped_by = self.generations()
+        return self.finish(stopped_by)
+
+    def training_time(self) -> float:
+        """Seconds of training so far, the generation running now included (the time budget's clock)."""
+        return self.elapsed + (time.perf_counter() - self._generation_start)
+
+    def cut(self) -> str:
+        """The time limit passed in the middle of a generation: back to the state after the last
+        complete one (what its checkpoint holds, so a resume goes on exactly as an uninterrupted run),
+        the time spent on the unfinished one counted in this run's figures; the stop reason."""
+        spent = time.perf_counter() - self._generation_start
+        data = loads_checked(self._snapshot[1], "the last complete generation's state", "checkpoint")
+        self.strategy.load_state_dict(data["strategy"])
+        t = data["trainer"]
+        self.evaluations, self.env_steps, self.last_best = int(t["evaluations"]), int(t["env_steps"]), float(t["last_best"])
+        self.champions.restore(t)
+        self.elapsed = float(t["elapsed"]) + spent
+        return "time_limit"
+
+    def generations(self) -> str:
+        """Ask, evaluate, tell, log and checkpoint until :meth:`stop_reason` gives one; the reason."""
         cfg, strategy = self.cfg, self.strategy
         backend = self.backend = make_backend(cfg.backend, self.task, workers=cfg.workers, address=cfg.address, timeout=cfg.worker_timeout)
         if self._backend_state is not None and hasattr(backend, "load_state_dict"):
@@ -271,7 +311,7 @@ class _Run:
         stopped_by = None
         try:
             while (stopped_by := self.stop_reason()) is None:
-                start = time.perf_counter()
+                start = self._generation_start = time.perf_counter()
                 candidates = strategy.ask()
                 networks = [strategy.network(c) for c in candidates]
                 result = backend.evaluate(networks, generation_seeds(cfg.seed, strategy.generation, cfg.episodes))
@@ -309,12 +349,14 @@ class _Run:
                 bar.close()
             print(f"\ninterrupted: checkpoint {path} written; continue with:\n  ggp resume {self.run_dir}")
             raise
+        except OutOfTime:
+            stopped_by = self.cut()
         finally:
             backend.close()
         if bar is not None:
             bar.close()
         self.checkpoint()
-        return self.finish(stopped_by)
+        return stopped_by
 
     def champion_figures(self) -> dict:
         """The champion's columns of a log row."""
@@ -328,8 +370,14 @@ class _Run:
     def finish(self, stopped_by: str) -> TrainResult:
         strategy, cfg = self.strategy, self.cfg
         champion, fitness = self.champions.final()
+        if champion is None and stopped_by == "time_limit":
+            raise NoChampionError(
+                f"the time limit ({cfg.time_limit:g} s) passed before the first generation on {self.env_id} finished, so there "
+                f"is no champion yet; {self.run_dir} holds the run's settings and its generation-0 checkpoint: continue with "
+                f"`ggp resume {self.run_dir} --time-limit SECONDS` and a longer limit"
+            )
         if champion is None:
-            raise EvaluationError(
+            raise NoChampionError(
                 f"no candidate had a finite fitness on {self.env_id} in {strategy.generation} generation(s), so there is no champion"
             )
         network = strategy.network(champion)

@@ -36,14 +36,17 @@ class FlakyEnv(gym.Env):
         once: a file path; if given, the failure happens only while that file does not exist,
             and the file is created just before failing, so a retry succeeds.
         length: steps per episode.
+        delay, slow_seeds: every step of an episode reset with a seed in ``slow_seeds`` sleeps
+            ``delay`` seconds (a slow env: a lower bound on an evaluation's time).
     """
 
-    def __init__(self, failure: str = "none", once: str | None = None, length: int = 5):
+    def __init__(self, failure: str = "none", once: str | None = None, length: int = 5, delay: float = 0.0, slow_seeds=()):
         if failure not in ("none", "raise", "exit", "hang", "exit_on_make"):
             raise ValueError(f"invalid failure={failure!r}: expected 'none', 'raise', 'exit', 'hang' or 'exit_on_make'")
         if failure == "exit_on_make":
             os._exit(4)
         self.failure, self.once, self.length = failure, once, length
+        self.delay, self.slow_seeds, self._slow = float(delay), {int(s) for s in slow_seeds}, False
         self.observation_space = spaces.Box(0.0, 1.0, (1,), dtype=np.float64)
         self.action_space = spaces.Discrete(3)
         self._t = 0
@@ -51,6 +54,7 @@ class FlakyEnv(gym.Env):
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
+        self._slow = seed in self.slow_seeds
         self._t = 0
         self._obs = self.np_random.uniform(0.0, 1.0, 1)
         return self._obs.copy(), {}
@@ -67,6 +71,8 @@ class FlakyEnv(gym.Env):
                     while True:
                         time.sleep(60)
                 os._exit(3)
+        if self._slow:
+            time.sleep(self.delay)
         reward = float(self._obs[0]) * (action + 1)
         self._t += 1
         self._obs = self.np_random.uniform(0.0, 1.0, 1)

@@ -17,6 +17,7 @@ import os
 import re
 import signal
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -432,6 +433,21 @@ def test_a_step_that_hangs_once_is_retried_after_the_timeout(hanging_backend, na
     result = backend.evaluate(networks, SEEDS)
     assert marker.exists(), "the poisoned candidate should have hung once"
     assert result.fitnesses.tolist() == _flaky_reference(networks)
+
+
+@pytest.mark.parametrize("name", PARALLEL)
+def test_a_generation_that_never_ends_is_cut_at_the_time_budget_and_the_workers_recover(backend_for, name, no_hang):
+    from ggp_agents.evaluation.core import OutOfTime, time_budget
+
+    backend = backend_for(name, EnvTask(flaky_env.TASK_ID, {"failure": "hang"}))  # no timeout: only the budget stops it
+    healthy = _flaky_networks(poisoned=None)
+    backend.evaluate(healthy, SEEDS)  # workers up
+    with time_budget(time.perf_counter() + 1.0), pytest.raises(OutOfTime):
+        backend.evaluate(_flaky_networks(), SEEDS)
+    assert backend.evaluate(healthy, SEEDS).fitnesses.tolist() == _flaky_reference(healthy)  # the hung worker was replaced
+    with time_budget(0.0, lambda: 1.0), pytest.raises(OutOfTime):  # a budget already spent: nothing is evaluated
+        backend.evaluate(healthy, SEEDS)
+    assert backend.evaluate(healthy, SEEDS).fitnesses.tolist() == _flaky_reference(healthy)
 
 
 @pytest.mark.parametrize("timeout", [0, -1.0, float("nan"), float("inf"), "5", True])

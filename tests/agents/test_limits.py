@@ -1,0 +1,165 @@
+"""Bounded time, steps and counts, and a full disk (issue 15): each test is a failure it prevents.
+
+- ``time_limit`` is honoured within a generation: a generation still running at the limit is
+  cut and discarded, and the run resumes to the uninterrupted result. The slow env
+  (``flaky_env.py`` with ``delay`` on chosen seeds) makes one generation take at least a known
+  time, so the tests assert what was cut, never how long anything took.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+HERE = Path(__file__).resolve().parent
+if str(HERE) not in sys.path:
+    sys.path.insert(0, str(HERE))
+
+import flaky_env  # noqa: E402
+
+from ggp_agents import resume, train  # noqa: E402
+from ggp_agents.cli import main  # noqa: E402
+from ggp_agents.evaluation import EnvTask  # noqa: E402
+from ggp_agents.evaluation.backends import make_backend  # noqa: E402
+from ggp_agents.evaluation.core import OutOfTime, time_budget  # noqa: E402
+from ggp_agents.neat import NEAT, NEATConfig  # noqa: E402
+from ggp_agents.training.seeds import generation_seeds, heldout_seeds  # noqa: E402
+
+TIMING = ("evals_per_s", "steps_per_s", "seconds", "elapsed")
+POP, LENGTH = 8, 10
+
+
+def read_log(run_dir: Path) -> list[dict]:
+    return [json.loads(line) for line in (run_dir / "log.jsonl").read_text(encoding="utf-8").splitlines()]
+
+
+def untimed(rows) -> str:
+    return json.dumps([{k: v for k, v in row.items() if k not in TIMING} for row in rows])
+
+
+def outcome(run_dir: Path) -> tuple:
+    """What must be equal between two runs: the log and the champion, without timings."""
+    champion = json.loads((run_dir / "champion.json").read_text(encoding="utf-8"))
+    summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+    return untimed(read_log(run_dir)), champion["genome"], champion["network"], {k: v for k, v in summary.items() if k != "elapsed"}
+
+
+def slow_kwargs(generation: int, limit: float, workers: int = 1) -> dict:
+    """A slow-env setting whose ``generation`` (0-based) takes at least 1.3 x ``limit`` seconds on
+    ``workers`` processes (every step of its episodes sleeps), the others milliseconds."""
+    delay = 1.3 * limit * workers / (POP * LENGTH)
+    return {"length": LENGTH, "delay": delay, "slow_seeds": generation_seeds(0, generation, 1)}
+
+
+def slow_run(out: Path, env_kwargs: dict, **settings):
+    settings = {"pop_size": POP, "episodes": 1, "seed": 0, "heldout_episodes": 2, "validation_episodes": 2, "confirmation_episodes": 0,
+                **settings}
+    return train(flaky_env.TASK_ID, "cne", env_kwargs=env_kwargs, out=out, **settings)
+
+
+# --------------------------------------------------------------------- time limit
+BACKEND_LIMITS = {"serial": (2.0, 1), "batched": (2.0, 1), "process": (4.0, 2)}  # limit, workers (process: its start counts)
+
+
+@pytest.fixture(scope="module")
+def slow_reference(tmp_path_factory) -> dict:
+    """Per limit: an uninterrupted 3-generation run on the slow env whose third generation is slow."""
+    runs = {}
+    for limit, workers in set(BACKEND_LIMITS.values()):
+        out = tmp_path_factory.mktemp("slow-reference") / f"run-{limit:g}-{workers}"
+        parallel = {"backend": "process", "workers": workers} if workers > 1 else {"backend": "batched"}
+        slow_run(out, slow_kwargs(2, limit, workers), generations=3, **parallel)
+        runs[limit, workers] = out
+    return runs
+
+
+@pytest.mark.parametrize("name", list(BACKEND_LIMITS))
+def test_a_generation_past_the_time_limit_is_cut_and_the_run_resumes_to_the_uninterrupted_result(tmp_path, slow_reference, name):
+    limit, workers = BACKEND_LIMITS[name]
+    out = tmp_path / "run"
+    extra = {"workers": workers} if name == "process" else {}
+    result = slow_run(out, slow_kwargs(2, limit, workers), generations=3, time_limit=limit, backend=name, **extra)
+    # the third generation takes at least 1.3 x the limit: checked only between generations, it
+    # would have finished (3 generations); cut, the run keeps the two complete ones
+    assert result.stopped_by == "time_limit"
+    assert result.generations == 2 == len(read_log(out))
+    checkpoint = json.loads((out / "checkpoints" / "checkpoint-000002.json").read_text())
+    assert checkpoint["generation"] == 2 and checkpoint["trainer"]["elapsed"] < limit
+    assert json.loads((out / "champion.json").read_text())["generation"] == 2
+    assert json.loads((out / "summary.json").read_text())["heldout_mean"] is not None  # the held-out run is not cut
+
+    resumed = resume(out, time_limit=None)
+    assert resumed.generations == 3 and resumed.stopped_by == "generations"
+    assert outcome(out) == outcome(slow_reference[limit, workers])
+
+
+def test_a_run_cut_before_its_first_generation_ends_says_there_is_no_champion_and_how_to_resume(tmp_path, capsys):
+    out = tmp_path / "run"
+    kwargs = slow_kwargs(0, 0.5)
+    code = main(["train", flaky_env.TASK_ID, "--algo", "cne", "--pop-size", str(POP), "--episodes", "1", "--time-limit", "0.5",
+                 "--heldout-episodes", "2", "--validation-episodes", "2", "--quiet", "--out", str(out),
+                 *itertools.chain.from_iterable(("--env-arg", f"{k}={json.dumps(v)}") for k, v in kwargs.items())])
+    err = capsys.readouterr().err
+    assert code == 1
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert "before the first generation" in err and "no champion yet" in err and f"ggp resume {out} --time-limit" in err
+    assert not (out / "champion.json").exists() and not (out / "log.jsonl").exists()
+    result = resume(out, time_limit=None, generations=1)  # what the message says works
+    assert result.generations == 1
+
+
+def test_the_held_out_run_is_not_cut_by_the_time_limit(tmp_path):
+    limit = 1.0
+    slow = generation_seeds(0, 1, 1) + heldout_seeds(0, 3)  # the second generation and the held-out episodes
+    kwargs = {"length": LENGTH, "delay": 2 * limit / (3 * LENGTH), "slow_seeds": slow}  # held-out: at least twice the limit
+    result = slow_run(tmp_path / "run", kwargs, generations=None, time_limit=limit, heldout_episodes=3)
+    assert result.stopped_by == "time_limit" and result.generations == 1
+    assert np.isfinite(result.heldout_mean)
+    assert json.loads((tmp_path / "run" / "champion.json").read_text())["heldout"]["mean"] == result.heldout_mean
+
+
+def _networks(n: int = 20):
+    strategy = NEAT(NEATConfig(pop_size=n), 4, 2, seed=0)
+    return [strategy.network(c) for c in strategy.ask()]
+
+
+def _counter(after: int):
+    """A clock that reads 0 for ``after`` calls, then 1: a deadline of 1 passes at a chosen check."""
+    calls = itertools.count()
+    return lambda: 0.0 if next(calls) < after else 1.0
+
+
+@pytest.mark.parametrize("name", ["serial", "batched"])
+def test_an_evaluation_in_this_process_is_cut_between_two_steps_and_the_backend_stays_exact(name):
+    task = EnvTask("CartPole-v1")
+    backend = make_backend(name, task)
+    networks, seeds = _networks(), [1, 2]
+    try:
+        reference = backend.evaluate(networks, seeds)
+        with time_budget(1.0, _counter(50)), pytest.raises(OutOfTime):
+            backend.evaluate(networks, seeds)
+        again = backend.evaluate(networks, seeds)  # outside the budget: nothing is cut
+        assert again.fitnesses.tolist() == reference.fitnesses.tolist() and again.steps == reference.steps
+    finally:
+        backend.close()
+
+
+def test_the_vector_phase_of_the_batched_backend_is_cut_too():
+    from ggp_agents.neat import NEATConfig as C
+
+    task = EnvTask("ggp/FlappyBird-v0")
+    backend = make_backend("batched", task)
+    env, adapter = task.make()
+    env.close()
+    strategy = NEAT(C(pop_size=20), adapter.n_inputs, adapter.n_outputs, seed=0)
+    networks = [strategy.network(c) for c in strategy.ask()]
+    try:
+        with time_budget(1.0, _counter(3)), pytest.raises(OutOfTime):
+            backend.evaluate(networks, [1, 2])
+    finally:
+        backend.close()
