@@ -11,14 +11,17 @@ Schema (``format_version`` 3)::
       "network": <Network.to_dict()>,   # what plays
       "genome": <the algorithm's candidate as data>,
       "fitness": <training fitness>, "heldout": {"episodes", "mean", "std", "fitness_key"},
-      "seed": <run seed>, "generation": <generations trained>
+      "seed": <run seed>, "generation": <generations trained>,
+      "max_episode_steps": <the step cap training applied to an env with no limit of its own, or null>
     }
 
 Version 3 added the run's identity and strict JSON (a non-finite figure, such as the held-out
 mean of a run without held-out episodes, is the string ``"NaN"``; see
 :func:`ggp_agents.config.strict_dumps`); version 2 recurrent networks (the network's
 ``"recurrent"`` weights); version 1 files, which hold only feed-forward networks, load and play as
-before. A file that is missing, truncated, not JSON, nested too deeply, of another format or
+before. ``max_episode_steps`` was added to version 3 without a new version (a file without it has
+no cap: its env has a limit of its own, or it was trained before caps); the champion plays its env
+with that cap, as in training. A file that is missing, truncated, not JSON, nested too deeply, of another format or
 version, with a field of the wrong type, with weights that are not finite numbers, or whose env's
 spaces differ from the ones it was trained on is refused with an error that says which file and
 which field. An env id ``"module:Id"`` whose module the user has not allowed is refused too
@@ -36,7 +39,7 @@ import numpy as np
 from ggp_agents import __version__
 from ggp_agents.allowed_imports import check_env_id
 from ggp_agents.config import atomic_write_text, read_json_object, strict_dumps
-from ggp_agents.envs import make_env
+from ggp_agents.envs import make_env, resolve
 from ggp_agents.evaluation.serial import evaluate_candidate
 from ggp_agents.network import Network
 from ggp_agents.spaces import SpaceAdapter
@@ -51,12 +54,13 @@ _REQUIRED = ("algorithm", "env_id", "env_kwargs", "spaces", "network", "fitness"
 #: The type each field must have: JSON's names for what a message prints.
 _TYPES = {"algorithm": (str, "a string"), "env_id": (str, "a string"), "env_kwargs": (dict, "an object"), "spaces": (dict, "an object"),
           "network": (dict, "an object"), "fitness": ((int, float), "a number"), "seed": (int, "an integer"),
-          "heldout": ((dict, type(None)), "an object or null"), "generation": ((int, type(None)), "an integer or null")}
+          "heldout": ((dict, type(None)), "an object or null"), "generation": ((int, type(None)), "an integer or null"),
+          "max_episode_steps": ((int, type(None)), "an integer or null")}
 
 
 def save_champion(
     path, *, algorithm, env_id, env_kwargs, adapter: SpaceAdapter, network: Network, genome, fitness, heldout, seed, generation,
-    run_id: str | None = None, config_hash: str | None = None,
+    run_id: str | None = None, config_hash: str | None = None, max_episode_steps: int | None = None,
 ) -> None:
     data = {
         "format": FORMAT,
@@ -74,6 +78,7 @@ def save_champion(
         "heldout": heldout,
         "seed": seed,
         "generation": generation,
+        "max_episode_steps": max_episode_steps,
     }
     atomic_write_text(path, strict_dumps(data) + "\n")
 
@@ -96,7 +101,7 @@ class Champion:
 
     def make_env(self, render_mode: str | None = None, check: bool = True):
         """The env it was trained on, with an adapter; its spaces are checked against the file's."""
-        env = make_env(self.env_id, self.env_kwargs, render_mode=render_mode)
+        env = make_env(resolve(self.env_id, self.env_kwargs, self.data.get("max_episode_steps")), render_mode=render_mode)
         adapter = SpaceAdapter(env.observation_space, env.action_space, self.network.output_activation)
         if check and adapter.signature() != self.data["spaces"]:
             env.close()
@@ -136,6 +141,8 @@ def load_champion(path: str | os.PathLike) -> Champion:
         value = data.get(name)
         if name in data and (not isinstance(value, types) or isinstance(value, bool)):
             raise ValueError(f"{path}: field {name!r} must be {what}, found {type(value).__name__} {value!r:.80}")
+    if isinstance(data.get("max_episode_steps"), int) and data["max_episode_steps"] < 1:
+        raise ValueError(f"{path}: field 'max_episode_steps' must be an integer >= 1 or null, found {data['max_episode_steps']!r}")
     check_env_id(data["env_id"], path)  # a "module:Id" from a file imports only what the user allowed
     try:
         network = Network.from_dict(data["network"])

@@ -243,6 +243,7 @@ _FLAGS = {
     "fitness_threshold": "--threshold", "fitness_key": "--fitness-key", "heldout_episodes": "--heldout-episodes",
     "validation_episodes": "--validation-episodes", "validation_top": "--validation-top", "confirmation_episodes": "--confirmation-episodes",
     "checkpoint_every": "--checkpoint-every", "keep_checkpoints": "--keep-checkpoints", "memory_limit_gb": "--memory-limit",
+    "max_episode_steps": "--max-episode-steps",
 }
 
 
@@ -581,6 +582,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_setting(p, "checkpoint_every", "N", type=int)
     _add_setting(p, "keep_checkpoints", "N", type=int)
     _add_setting(p, "memory_limit_gb", "GB", type=float)
+    _add_setting(p, "max_episode_steps", "N", type=int)
     p.add_argument("--out", metavar="DIR", help="the run directory (default: runs/<env>-<algo>-seed<S>-<time>)")
     p.add_argument("--env-arg", action="append", metavar="KEY=VALUE",
                    help="a keyword argument for gym.make, repeatable; VALUE is read as JSON when it parses "

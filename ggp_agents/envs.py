@@ -11,7 +11,12 @@ of asking again. It holds:
   (:data:`TWO_PLAYER`), with the arguments translated for it;
 - the Gymnasium id and arguments that :func:`make_env` builds for one-player episodes;
 - whether the id has an **exact vector form** (:func:`exact_vector_class`) and its
-  ``reward_threshold``.
+  ``reward_threshold``;
+- the **step cap** (``step_cap``): for a one-player env with no step limit of its own (its spec
+  has no ``max_episode_steps`` and the arguments set none, as ``CliffWalking-v1``), the
+  ``max_episode_steps`` given to :func:`resolve` (training's ``TrainConfig.max_episode_steps``)
+  goes to ``gym.make``, whose ``TimeLimit`` truncates (not terminates) an episode at that many
+  steps; every backend counts it the same way (:func:`plain_time_limit`).
 
 An unknown id is a ``ValueError`` that suggests the nearest registered ids (or, for an id
 written PettingZoo's way, the self-play ids); arguments the env refuses are a ``ValueError``
@@ -86,6 +91,7 @@ class EnvRef:
     two_player: bool = False
     vector: bool = False
     reward_threshold: float | None = None
+    step_cap: int | None = None
 
 
 # ------------------------------------------------------------------------------ resolve
@@ -220,11 +226,13 @@ def versus_computer_kwargs(env_id: str, env_kwargs: dict) -> dict:
     return {names[k]: v for k, v in env_kwargs.items() if k in names}
 
 
-def resolve(env_id: str, env_kwargs: dict | None = None) -> EnvRef:
+def resolve(env_id: str, env_kwargs: dict | None = None, max_episode_steps: int | None = None) -> EnvRef:
     """``env_id`` and its arguments resolved into an :class:`EnvRef` (see the module docstring).
 
     The arguments of a two-player id are checked by making the two-player env (once per process
     for the same arguments); a one-player id's arguments are checked when the env is first made.
+    ``max_episode_steps`` caps the episodes of a one-player env that has no step limit of its own
+    (None: no cap); an env with a limit keeps its own.
     """
     kwargs = dict(env_kwargs or {})
     two = _two_player_id(env_id)
@@ -234,7 +242,13 @@ def resolve(env_id: str, env_kwargs: dict | None = None) -> EnvRef:
         return EnvRef(two, kwargs, game.versus_computer, versus_computer_kwargs(two, kwargs), two_player=True)
     spec = resolve_env_id(env_id)
     vector = exact_vector_class(env_id) is not None
-    return EnvRef(env_id, kwargs, env_id, kwargs, two_player=False, vector=vector, reward_threshold=spec.reward_threshold)
+    cap = None
+    if max_episode_steps is not None and spec.max_episode_steps is None and kwargs.get("max_episode_steps") is None:
+        cap = int(max_episode_steps)
+        vector = False  # a vector form counts its own limit only; single envs count the cap (plain_time_limit)
+    make_kwargs = kwargs if cap is None else {**kwargs, "max_episode_steps": cap}
+    return EnvRef(env_id, kwargs, env_id, make_kwargs, two_player=False, vector=vector, reward_threshold=spec.reward_threshold,
+                  step_cap=cap)
 
 
 # --------------------------------------------------------------------------------- make

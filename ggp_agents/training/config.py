@@ -40,6 +40,10 @@ class TrainConfig(Config):
         "replaced and its candidates retried alone, and one that times out again is an error naming the env and the "
         "candidate (None: no limit)", low=0.0, low_open=True,
     )
+    max_episode_steps: int | None = option(
+        10_000, "steps after which an episode of an env with no step limit of its own (no TimeLimit, as CliffWalking-v1) "
+        "is truncated, on every backend and in the held-out run; an env with a limit keeps its own (None: no cap)", low=1,
+    )
     heldout_episodes: int = option(20, "episodes on fresh seeds to evaluate the champion at the end", low=0)
     validation_episodes: int = option(
         5, "episodes on validation seeds the champion is chosen on (0: the best by training fitness, the first to reach it)", low=0,

@@ -71,8 +71,8 @@ from ggp_agents.training.seeds import generation_seeds, heldout_seeds
 __all__ = ["NoChampionError", "TrainResult", "resume", "train"]
 
 #: The settings a config.json written before they existed implies: that version's rules (the best by
-#: training fitness, ties on validation; a stop on a generation's best training fitness).
-_EARLIER_SETTINGS = {"validation_top": 0, "confirmation_episodes": 0}
+#: training fitness, ties on validation; a stop on a generation's best training fitness; no step cap).
+_EARLIER_SETTINGS = {"validation_top": 0, "confirmation_episodes": 0, "max_episode_steps": None}
 
 
 class NoChampionError(EvaluationError):
@@ -176,7 +176,7 @@ class _Run:
         self.files = files
         run_dir = files.run_dir
         self.run_dir, self.cfg, self.algo_cfg, self.progress = run_dir, cfg, algo_cfg, progress
-        env = resolve(env_id, env_kwargs)
+        env = resolve(env_id, env_kwargs, cfg.max_episode_steps)
         self.env_id, self.env_kwargs = env.env_id, env.env_kwargs
         if selfplay_cfg is not None and not env.two_player:
             raise ValueError(f"selfplay settings are for two-player ids ({', '.join(TWO_PLAYER)}); {env_id} is a one-player env")
@@ -463,6 +463,7 @@ class _Run:
             generation=self.strategy.generation,
             run_id=self.files.run_id,
             config_hash=self.files.hash,
+            max_episode_steps=self.task.env.step_cap,
         )
 
 
@@ -558,7 +559,8 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> T
 
     ``overrides`` may change the stop settings (``generations``, ``time_limit``,
     ``fitness_threshold``) to extend a finished run. A run whose config.json predates
-    ``validation_top`` and ``confirmation_episodes`` goes on by the rules it started with (both 0).
+    ``validation_top`` and ``confirmation_episodes`` goes on by the rules it started with (both 0),
+    and one that predates ``max_episode_steps`` without a step cap, as it started.
 
     The run directory is locked while it runs (another writer is a
     :class:`~ggp_agents.training.lock.RunInUseError`); only this run's checkpoints are loaded, a

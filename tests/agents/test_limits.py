@@ -163,3 +163,83 @@ def test_the_vector_phase_of_the_batched_backend_is_cut_too():
             backend.evaluate(networks, [1, 2])
     finally:
         backend.close()
+
+
+# ---------------------------------------------------------------------- step cap
+NO_LIMIT = "CliffWalking-v1"  # no TimeLimit: a greedy player that walks in circles never ends its episode
+
+
+def test_an_env_without_a_step_limit_is_capped_and_its_episodes_truncated_not_terminated():
+    from ggp_agents.envs import make_env, resolve
+
+    assert resolve(NO_LIMIT).step_cap is None  # no cap asked: none
+    ref = resolve(NO_LIMIT, {}, max_episode_steps=7)
+    assert ref.step_cap == 7 and ref.env_kwargs == {}  # what files record is the user's arguments
+    env = make_env(ref)
+    env.reset(seed=0)
+    ends = [env.step(0)[2:4] for _ in range(7)]  # action 0 (up) from the start: a wall, never the goal
+    assert ends[-1] == (False, True) and all(end == (False, False) for end in ends[:-1])
+    env.close()
+    assert resolve("CartPole-v1", {}, max_episode_steps=7).step_cap is None  # an env with a limit keeps its own
+    assert resolve(NO_LIMIT, {"max_episode_steps": 9}, max_episode_steps=7).step_cap is None  # so does one the user set
+
+
+@pytest.mark.parametrize("name", ["serial", "batched", "process"])
+def test_the_step_cap_is_counted_the_same_on_every_backend(name):
+    from ggp_agents.envs import resolve
+
+    task = EnvTask(resolve(NO_LIMIT, {}, max_episode_steps=25))
+    env, adapter = task.make()
+    env.close()
+    strategy = NEAT(NEATConfig(pop_size=20), adapter.n_inputs, adapter.n_outputs, seed=1)
+    networks = [strategy.network(c) for c in strategy.ask()]
+    reference = make_backend("serial", task)
+    backend = make_backend(name, task, workers=2 if name == "process" else None)
+    try:
+        expected, got = reference.evaluate(networks, [3, 4]), backend.evaluate(networks, [3, 4])
+    finally:
+        reference.close()
+        backend.close()
+    assert got.fitnesses.tolist() == expected.fitnesses.tolist() and got.steps == expected.steps
+    assert expected.steps <= 20 * 2 * 25 and expected.steps > 0
+
+
+def test_train_on_an_env_without_a_step_limit_ends_and_records_the_cap(tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(["train", NO_LIMIT, "--generations", "1", "--pop-size", "10", "--episodes", "1", "--heldout-episodes", "2",
+                 "--max-episode-steps", "40", "--quiet", "--out", str(out)])
+    assert code == 0, capsys.readouterr().err
+    config = json.loads((out / "config.json").read_text())
+    assert config["train"]["max_episode_steps"] == 40
+    assert json.loads((out / "champion.json").read_text())["max_episode_steps"] == 40
+    row = read_log(out)[0]
+    assert 0 < row["env_steps"] <= (10 + 5 + 20) * 40  # candidates, validation and confirmation episodes: each at most the cap
+
+    from ggp_agents import load_champion
+
+    champion = load_champion(out)
+    env, _ = champion.make_env()  # ggp eval plays with the cap it was trained with
+    assert env.spec.max_episode_steps == 40
+    env.close()
+
+
+def test_the_step_cap_is_part_of_the_config_hash():
+    from ggp_agents.training.files import config_hash
+
+    base = {"env_id": NO_LIMIT, "env_kwargs": {}, "algorithm_config": {}, "selfplay_config": None, "spaces": {},
+            "train": {"seed": 0, "max_episode_steps": 10_000}}
+    other = {**base, "train": {"seed": 0, "max_episode_steps": 500}}
+    assert config_hash(base) != config_hash(other)
+
+
+def test_a_run_from_before_the_step_cap_resumes_without_one(tmp_path):
+    out = tmp_path / "run"
+    train("CartPole-v1", "neat", pop_size=10, generations=2, episodes=1, heldout_episodes=2, env_kwargs={"max_episode_steps": 40},
+          out=out)
+    config = json.loads((out / "config.json").read_text())
+    del config["train"]["max_episode_steps"]  # as a config.json written before the field
+    (out / "config.json").write_text(json.dumps(config))
+    result = resume(out, generations=3)
+    assert result.generations == 3
+    assert "max_episode_steps" not in json.loads((out / "config.json").read_text())["train"] or \
+        json.loads((out / "config.json").read_text())["train"]["max_episode_steps"] is None

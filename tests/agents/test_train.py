@@ -445,11 +445,13 @@ def test_explicit_fitness_threshold_overrides_the_env_specs(tmp_path):
     assert json.loads((result.run_dir / "config.json").read_text())["fitness_threshold"] == 30.0
 
 
-def test_stops_at_the_time_limit(tmp_path):
-    result = train("CartPole-v1", "cne", generations=None, time_limit=1e-6, out=tmp_path / "run", **FAST)
-    assert result.stopped_by == "time_limit"
-    assert result.generations >= 1
-    assert len(read_log(result.run_dir)) == result.generations
+def test_a_time_limit_that_passes_in_the_first_generation_leaves_no_champion_and_says_how_to_resume(tmp_path):
+    from ggp_agents.training.trainer import NoChampionError
+
+    with pytest.raises(NoChampionError, match=r"before the first generation.*no champion yet.*ggp resume .* --time-limit"):
+        train("CartPole-v1", "cne", generations=None, time_limit=1e-6, out=tmp_path / "run", **FAST)
+    assert not (tmp_path / "run" / "log.jsonl").exists()  # the generation cut in the middle is not logged
+    assert (tmp_path / "run" / "checkpoints" / "checkpoint-000000.json").exists()
 
 
 # ---------------------------------------------------------------- fitness_key
