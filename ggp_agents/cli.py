@@ -718,12 +718,13 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _warning_printer(fallback):
-    """A ``warnings.showwarning`` that prints ggp's warnings about run files as one line,
+    """A ``warnings.showwarning`` that prints ggp's warnings about run files and settings as one line,
     ``ggp: warning: ...``, and hands others to ``fallback``."""
+    from ggp_agents.training.bounds import BoundsWarning
     from ggp_agents.training.files import RunFileWarning
 
     def show(message, category, filename, lineno, file=None, line=None):
-        if issubclass(category, RunFileWarning):
+        if issubclass(category, (RunFileWarning, BoundsWarning)):
             print(f"ggp: warning: {message}", file=sys.stderr)
         else:
             fallback(message, category, filename, lineno, file, line)

@@ -58,12 +58,18 @@ __all__ = ["CNE", "CNEConfig"]
 _ACTIVATION_NAMES = tuple(sorted(ACTIVATIONS))
 
 
+#: Hidden layers a CNE network may have (its other bounds: :mod:`ggp_agents.training.bounds`).
+MAX_HIDDEN_LAYERS = 100
+
+
 @dataclass(frozen=True)
 class CNEConfig(Config):
     """Settings of conventional neuroevolution; defaults follow the seed report (6.2) where it gives them."""
 
-    pop_size: int = option(50, "chromosomes per generation (seed report: 50)", low=2)
-    hidden_sizes: tuple[int, ...] = option((8,), "nodes in each hidden layer, input side first; () for none")
+    pop_size: int = option(50, "chromosomes per generation (seed report: 50)", low=2, high=100_000)
+    hidden_sizes: tuple[int, ...] = option(
+        (8,), f"nodes in each hidden layer, input side first; () for none (at most {MAX_HIDDEN_LAYERS} layers)", high=100_000,
+    )
     recurrent: bool = option(False, "Elman hidden layers: each hidden node also reads its layer's values of the previous step")
     hidden_activation: str = option("tanh", "activation of the hidden nodes", choices=_ACTIVATION_NAMES)
     output_activation: str = option("sigmoid", "activation of the output nodes", choices=_ACTIVATION_NAMES)
@@ -83,6 +89,8 @@ class CNEConfig(Config):
 
     def __post_init__(self):
         super().__post_init__()
+        if len(self.hidden_sizes) > MAX_HIDDEN_LAYERS:
+            raise ValueError(f"invalid CNEConfig.hidden_sizes: {len(self.hidden_sizes):,} layers; expected at most {MAX_HIDDEN_LAYERS}")
         if self.elitism >= self.pop_size:
             raise ValueError(
                 f"invalid CNEConfig.elitism={self.elitism!r}: expected a value in [0, pop_size - 1 = {self.pop_size - 1}]"

@@ -154,6 +154,11 @@ def read_json_object(path: str | os.PathLike, what: str, fmt: str | None = None,
     return data
 
 
+def _bound(b) -> str:
+    """A range's end as a message shows it (large integers with thousands separators)."""
+    return f"{b:,}" if isinstance(b, int) and not isinstance(b, bool) else str(b)
+
+
 def _type_name(annotation) -> str:
     """'int', 'float', 'tuple[int, ...]'... whether or not annotations are postponed."""
     if isinstance(annotation, type):
@@ -195,8 +200,10 @@ class Config:
             if not _type_ok(value, typ):
                 raise ValueError(f"invalid {name}={value!r}: expected {typ} ({meta.get('doc', '')})")
             if typ == "tuple[int, ...]":
-                if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in value):
-                    raise ValueError(f"invalid {name}={value!r}: expected a tuple of integers >= 1 ({meta['doc']})")
+                high = meta.get("high")
+                if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 and (high is None or v <= high) for v in value):
+                    what = "integers >= 1" if high is None else f"integers in [1, {_bound(high)}]"
+                    raise ValueError(f"invalid {name}={value!r:.200}: expected a tuple of {what} ({meta['doc']})")
                 continue
             if meta.get("choices") is not None and value not in meta["choices"]:
                 raise ValueError(
@@ -212,7 +219,7 @@ class Config:
                     lo = "-inf" if low is None else low
                     hi = "inf" if high is None else high
                     bracket = "(" if meta.get("low_open") else "["
-                    raise ValueError(f"invalid {name}={value!r}: expected a value in {bracket}{lo}, {hi}] ({meta['doc']})")
+                    raise ValueError(f"invalid {name}={value!r}: expected a value in {bracket}{_bound(lo)}, {_bound(hi)}] ({meta['doc']})")
 
     # --------------------------------------------------------------- plain data
     def to_dict(self) -> dict[str, Any]:

@@ -43,7 +43,7 @@ _ACTS = tuple(sorted(ACTIVATIONS))
 @dataclass(frozen=True)
 class NEATConfig(Config):
     # ------------------------------------------------------------------ population
-    pop_size: int = option(150, "genomes per generation (paper: 150)", low=2)
+    pop_size: int = option(150, "genomes per generation (paper: 150)", low=2, high=100_000)
     network: str = option(
         "feedforward",
         "'recurrent' lets new connections be self-loops, close cycles or leave outputs (read with a one-step delay; "

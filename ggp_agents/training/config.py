@@ -17,11 +17,18 @@ ALGORITHMS = {"neat": (NEAT, NEATConfig), "cne": (CNE, CNEConfig)}
 
 @dataclass(frozen=True)
 class TrainConfig(Config):
-    """How to train; the algorithm's own settings are its config (``NEATConfig``, ``CNEConfig``)."""
+    """How to train; the algorithm's own settings are its config (``NEATConfig``, ``CNEConfig``).
+
+    Counts have upper bounds far past any run measured here (a million generations, 10,000
+    episodes a candidate, 100,000 held-out episodes, 1,024 workers), so that a typo such as an
+    extra zero or two is refused at once, naming the field and the range, before anything is
+    allocated; what a population needs in memory is estimated and bounded by ``memory_limit_gb``
+    (:mod:`ggp_agents.training.bounds`).
+    """
 
     algorithm: str = option("neat", "the algorithm", choices=tuple(ALGORITHMS))
-    generations: int | None = option(100, "stop after this many generations (None: no limit)", low=1)
-    episodes: int = option(3, "episodes per candidate per generation (K); fitness is their mean", low=1)
+    generations: int | None = option(100, "stop after this many generations (None: no limit)", low=1, high=1_000_000)
+    episodes: int = option(3, "episodes per candidate per generation (K); fitness is their mean", low=1, high=10_000)
     seed: int = option(0, "seed of the run: strategy, episode seeds, held-out seeds", low=0)
     fitness_threshold: float | None = option(
         None, "stop when the champion's mean on fresh confirmation seeds reaches this (see confirmation_episodes; "
@@ -33,7 +40,7 @@ class TrainConfig(Config):
         "auto", "where candidates are evaluated ('auto': batched where the env has an exact vector form, else process on "
         "the spare CPUs if there are two or more, else batched)", choices=CHOICES
     )
-    workers: int | None = option(None, "worker processes or actors for process and ray (None: every CPU)", low=1)
+    workers: int | None = option(None, "worker processes or actors for process and ray (None: every CPU)", low=1, high=1024)
     address: str | None = option(None, "Ray cluster address for the ray backend ('auto', 'HOST:PORT'; None: a local instance)")
     worker_timeout: float | None = option(
         None, "seconds a process worker or Ray actor may spend on its share of a generation; past it the worker is "
@@ -43,26 +50,29 @@ class TrainConfig(Config):
     max_episode_steps: int | None = option(
         10_000, "steps after which an episode of an env with no step limit of its own (no TimeLimit, as CliffWalking-v1) "
         "is truncated, on every backend and in the held-out run; an env with a limit keeps its own (None: no cap)", low=1,
+        high=1_000_000_000,
     )
-    heldout_episodes: int = option(20, "episodes on fresh seeds to evaluate the champion at the end", low=0)
+    heldout_episodes: int = option(20, "episodes on fresh seeds to evaluate the champion at the end", low=0, high=100_000)
     validation_episodes: int = option(
         5, "episodes on validation seeds the champion is chosen on (0: the best by training fitness, the first to reach it)", low=0,
+        high=10_000,
     )
     validation_top: int = option(
         3, "each generation, the top N by training fitness whose training fitness reaches the champion's validation "
         "mean are scored on the validation seeds; the best validation mean so far is the champion (0: the best by "
-        "training fitness, a tie with it decided on the validation seeds)", low=0,
+        "training fitness, a tie with it decided on the validation seeds)", low=0, high=10_000,
     )
     confirmation_episodes: int = option(
         20, "episodes on fresh confirmation seeds a champion whose validation mean reaches fitness_threshold plays; "
         "the run stops only if their mean reaches it too (0: stop when a generation's best training fitness reaches it)", low=0,
+        high=10_000,
     )
     memory_limit_gb: float = option(
         8.0, "refuse a run whose population is estimated to need more memory than this, in GB (training/bounds.py)", low=0.0,
         low_open=True,
     )
-    checkpoint_every: int = option(10, "generations between checkpoints", low=1)
-    keep_checkpoints: int = option(3, "checkpoints kept on disk (older ones are deleted)", low=1)
+    checkpoint_every: int = option(10, "generations between checkpoints", low=1, high=1_000_000)
+    keep_checkpoints: int = option(3, "checkpoints kept on disk (older ones are deleted)", low=1, high=1_000)
 
     def __post_init__(self):
         super().__post_init__()

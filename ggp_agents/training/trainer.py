@@ -56,12 +56,12 @@ from ggp_agents.allowed_imports import check_env_id
 from ggp_agents.champion import save_champion
 from ggp_agents.config import atomic_write_text, decode_nonfinite, loads_checked, strict_dumps
 from ggp_agents.envs import TWO_PLAYER, agent_spaces, resolve
-from ggp_agents.evaluation.backends import make_backend
+from ggp_agents.evaluation.backends import make_backend, resolve_backend_name
 from ggp_agents.evaluation.core import EnvTask, EvaluationError, FitnessKeyError, OutOfTime, time_budget
 from ggp_agents.evaluation.serial import evaluate_candidate
 from ggp_agents.selfplay import SelfPlayConfig, SelfPlayTask
 from ggp_agents.spaces import SpaceAdapter
-from ggp_agents.training.bounds import check_memory
+from ggp_agents.training.bounds import check_memory, check_workers
 from ggp_agents.training.champion_policy import ChampionPolicy, top_candidates
 from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config
 from ggp_agents.training.files import RunFiles
@@ -187,13 +187,15 @@ class _Run:
             raise ValueError(
                 f"{env_id} has no reward_threshold, so the run needs a stop: set generations, time_limit or fitness_threshold"
             )
-        check_memory(cfg.algorithm, algo_cfg, self.adapter.n_inputs, self.adapter.n_outputs, cfg.memory_limit_gb, env_id)
+        check_memory(cfg.algorithm, algo_cfg, self.adapter.n_inputs, self.adapter.n_outputs, cfg.memory_limit_gb, env_id,
+                     cfg.episodes)
         self.strategy = ALGORITHMS[cfg.algorithm][0](algo_cfg, self.adapter.n_inputs, self.adapter.n_outputs, seed=cfg.seed)
         if env.two_player:
             self.task = SelfPlayTask(env, fitness_key=cfg.fitness_key, output_activation=algo_cfg.output_activation,
                                      selfplay=self.selfplay_cfg.to_dict())
         else:
             self.task = EnvTask(env, fitness_key=cfg.fitness_key, output_activation=algo_cfg.output_activation)
+            check_workers(resolve_backend_name(cfg.backend, self.task), cfg.workers)
         self.evaluations = 0
         self.env_steps = 0
         self.elapsed = 0.0

@@ -44,7 +44,7 @@ def test_an_image_observation_is_refused_with_the_estimate_the_limit_and_what_to
     tracemalloc.stop()
     message = str(e.value)
     need = NEAT_BYTES_PER_GENE * 150 * (100_800 * 6 + 6) / 1e9  # every input to every output, plus the biases
-    assert f"NEAT on ggptest/Image-v0 would need about {need:.1f} GB (100,800 inputs, 6 outputs, population 150)" in message
+    assert f"NEAT on ggptest/Image-v0 would need about {need:.1f} GB (100,800 inputs, 6 outputs, population 150, 3 episodes each)" in message
     assert "memory limit of 8 GB" in message and "--memory-limit" in message and "smaller observation" in message
     assert peak < 200e6  # refused before the population was built (it would take tens of GB)
     assert not (tmp_path / "run" / "config.json").exists()

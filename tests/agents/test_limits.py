@@ -243,3 +243,59 @@ def test_a_run_from_before_the_step_cap_resumes_without_one(tmp_path):
     assert result.generations == 3
     assert "max_episode_steps" not in json.loads((out / "config.json").read_text())["train"] or \
         json.loads((out / "config.json").read_text())["train"]["max_episode_steps"] is None
+
+
+# ------------------------------------------------------------------- upper bounds
+HUGE = [
+    ("--generations", "10000000", "TrainConfig.generations", "[1, 1,000,000]"),
+    ("--episodes", "100000", "TrainConfig.episodes", "[1, 10,000]"),
+    ("--heldout-episodes", "1000000000000", "TrainConfig.heldout_episodes", "[0, 100,000]"),
+    ("--validation-episodes", "1000000", "TrainConfig.validation_episodes", "[0, 10,000]"),
+    ("--validation-top", "1000000", "TrainConfig.validation_top", "[0, 10,000]"),
+    ("--confirmation-episodes", "1000000", "TrainConfig.confirmation_episodes", "[0, 10,000]"),
+    ("--checkpoint-every", "10000000", "TrainConfig.checkpoint_every", "[1, 1,000,000]"),
+    ("--keep-checkpoints", "100000", "TrainConfig.keep_checkpoints", "[1, 1,000]"),
+    ("--workers", "5000", "TrainConfig.workers", "[1, 1,024]"),
+    ("--max-episode-steps", "10000000000", "TrainConfig.max_episode_steps", "[1, 1,000,000,000]"),
+    ("--pop-size", "10000000", "NEATConfig.pop_size", "[2, 100,000]"),
+]
+
+
+@pytest.mark.parametrize("flag, value, field, valid", HUGE, ids=[h[0] for h in HUGE])
+def test_a_huge_count_is_a_usage_error_naming_the_field_the_value_and_the_range(tmp_path, capsys, flag, value, field, valid):
+    out = tmp_path / "run"
+    code = main(["train", "CartPole-v1", flag, value, "--quiet", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert f"{field}={value}" in err and valid in err and flag in err
+    assert not out.exists()  # refused before anything was made
+
+
+@pytest.mark.parametrize("hidden, fragment", [([1_000_000], "integers in [1, 100,000]"), ([4] * 101, "101 layers; expected at most 100")])
+def test_huge_cne_hidden_layers_in_a_config_file_are_refused_naming_the_field(tmp_path, capsys, hidden, fragment):
+    config = tmp_path / "cne.json"
+    config.write_text(json.dumps({"hidden_sizes": hidden}))
+    code = main(["train", "CartPole-v1", "--algo", "cne", "--config", str(config), "--quiet", "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err
+    assert code == 1  # a bad file is a runtime error (cli.py's exit-code table), as every other --config problem
+    assert err.count("\n") == 1 and "CNEConfig.hidden_sizes" in err and fragment in err
+
+
+def test_a_population_times_episodes_past_the_memory_limit_is_refused_before_anything_is_allocated(tmp_path, capsys):
+    code = main(["train", "CartPole-v1", "--pop-size", "100000", "--episodes", "10000", "--quiet", "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err
+    assert code == 1 and err.count("\n") == 1
+    assert "population 100,000, 10,000 episodes each" in err and "above the memory limit of 8 GB" in err
+
+
+def test_more_process_workers_than_cpus_is_a_one_line_warning_naming_the_cpu_count(tmp_path, capsys, monkeypatch):
+    from ggp_agents.training import bounds
+
+    monkeypatch.setattr(bounds, "usable_cpus", lambda: 1)
+    code = main(["train", "CartPole-v1", "--backend", "process", "--workers", "2", "--generations", "1", "--pop-size", "10",
+                 "--episodes", "1", "--heldout-episodes", "1", "--env-arg", "max_episode_steps=20", "--quiet", "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err
+    assert code == 0
+    assert err == ("ggp: warning: workers=2 but this machine has 1 CPU: more worker processes than CPUs, each with its own env, "
+                   "make the run no faster; --workers 1 or fewer (or leave it unset) uses every CPU\n")
