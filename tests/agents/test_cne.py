@@ -198,7 +198,7 @@ def test_cne_solves_xor_in_at_least_19_of_20_seeds():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        ({"pop_size": 1}, r"CNEConfig.pop_size=1.*\[2, inf\]"),
+        ({"pop_size": 1}, r"CNEConfig.pop_size=1.*\[2, 100,000\]"),
         ({"mutation_prob": 1.5}, r"CNEConfig.mutation_prob=1.5.*\[0.0, 1.0\]"),
         ({"biased_mutation_prob": -0.1}, r"CNEConfig.biased_mutation_prob"),
         ({"init_scale": 0.0}, r"CNEConfig.init_scale=0.0.*\(0.0, inf\]"),

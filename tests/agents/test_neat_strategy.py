@@ -219,7 +219,7 @@ def test_tell_reports_the_species_the_told_genomes_were_in_not_the_next_ones():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        ({"pop_size": 1}, r"NEATConfig.pop_size=1.*\[2, inf\]"),
+        ({"pop_size": 1}, r"NEATConfig.pop_size=1.*\[2, 100,000\]"),
         ({"add_node_rate": 1.5}, r"NEATConfig.add_node_rate=1.5.*\[0.0, 1.0\]"),
         ({"compatibility_threshold": 0.0}, r"NEATConfig.compatibility_threshold=0.0"),
         ({"hidden_activation": "swish"}, r"NEATConfig.hidden_activation='swish'.*'neat_sigmoid'"),

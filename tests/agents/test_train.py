@@ -522,7 +522,7 @@ def test_unknown_algorithm_lists_the_known_ones(tmp_path):
 
 @pytest.mark.parametrize("algorithm, config_cls", [("neat", NEATConfig), ("cne", CNEConfig)])
 def test_config_field_out_of_range_names_field_and_range(algorithm, config_cls, tmp_path):
-    with pytest.raises(ValueError, match=rf"{config_cls.__name__}\.pop_size=1: expected a value in \[2, inf\]"):
+    with pytest.raises(ValueError, match=rf"{config_cls.__name__}\.pop_size=1: expected a value in \[2, 100,000\]"):
         train("CartPole-v1", algorithm, pop_size=1, generations=1, out=tmp_path / "run")
     with pytest.raises(ValueError, match=r"TrainConfig\.episodes=0"):
         train("CartPole-v1", algorithm, episodes=0, out=tmp_path / "run")
