@@ -259,6 +259,9 @@ class RunFiles:
         what = "; ".join(f"{p.name}: {e}" for p, e in unreadable)
         more = f" (unreadable: {what})" if unreadable else ""
         more += f" (not this run's: {', '.join(p.name for p in foreign)})" if foreign else ""
+        if not unreadable and not foreign:
+            more += (f"; the run stopped before it wrote one, so nothing of it is saved: remove {self.run_dir} and start again with "
+                     "`ggp train` and the same settings")
         raise FileNotFoundError(f"{self.run_dir} has no checkpoint of this run to resume from (checkpoints/checkpoint-NNNNNN.json){more}")
 
     # --------------------------------------------------------------------- log

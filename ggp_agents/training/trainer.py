@@ -205,6 +205,7 @@ class _Run:
         self._last_row = None
         self.backend = None  # made by generations(); may carry state of its own (state_dict/load_state_dict)
         self._generation_start = time.perf_counter()  # when the generation running now started
+        self._written = None  # the generation of the last checkpoint written or loaded
         self._backend_state = None
 
     # ------------------------------------------------------------------ files
@@ -231,9 +232,37 @@ class _Run:
         self._snapshot = (self.strategy.generation, self.files.checkpoint_text(self.strategy.generation, state))
 
     def checkpoint(self) -> Path:
-        """Write the last snapshot: a Ctrl-C in the middle of a generation never saves half of one."""
+        """Write the last snapshot: a Ctrl-C in the middle of a generation never saves half of one.
+        A write that fails (a full disk) is an OSError saying which checkpoint the run can resume from."""
         generation, text = self._snapshot
-        return self.files.write_checkpoint(generation, text, self.cfg.keep_checkpoints)
+        try:
+            path = self.files.write_checkpoint(generation, text, self.cfg.keep_checkpoints)
+        except OSError as e:
+            if self._written is None:
+                raise  # a new run's first checkpoint: start() says what to do
+            raise _os_error(e, f"cannot write the checkpoint of generation {generation} in {self.files.checkpoint_dir} ({_why(e)}); "
+                            f"the run is saved up to its checkpoint of generation {self._written}: make room and continue with "
+                            f"`ggp resume {self.run_dir}`") from None
+        self._written = generation
+        return path
+
+    def start(self) -> None:
+        """A new run's first files, config.json and the generation-0 checkpoint (so a run that fails in
+        its first generation can still be resumed), or neither: if one cannot be written (a full
+        disk), what was written is removed, and the OSError says to start again."""
+        try:
+            self.write_config()
+            self.snapshot()
+            self.checkpoint()
+        except OSError as e:
+            for path in (self.files.checkpoint_dir / "checkpoint-000000.json", self.files.config_path):
+                try:
+                    path.unlink()
+                except OSError:
+                    pass
+            raise _os_error(e, f"cannot write the run's first files in {self.run_dir} ({_why(e)}); no checkpoint was written, so "
+                            "there is nothing to resume: make room (or fix the permissions) and start again with the same "
+                            "`ggp train` command") from None
 
     def restore(self, data: dict) -> None:
         """The state of a checkpoint (validated by :meth:`RunFiles.read_checkpoint`); a part the
@@ -258,6 +287,7 @@ class _Run:
         if self._last_row is not None and not isinstance(self._last_row.get("generation"), int):
             raise ValueError(f"{where}: field 'log_row.generation' must be an integer")
         self._backend_state = data.get("backend")
+        self._written = data["generation"]
         self.files.truncate_log(self.strategy.generation, self._last_row)
 
     # ------------------------------------------------------------------- loop
@@ -536,9 +566,7 @@ def train(
     run = _Run(RunFiles(run_dir, uuid.uuid4().hex), env_id, env_kwargs, cfg, algo_cfg, progress, _selfplay_config(selfplay))
     with RunLock(run_dir):
         _refuse_existing(run_dir)  # again, under the lock: another train may have started it meanwhile
-        run.write_config()
-        run.snapshot()
-        run.checkpoint()  # generation 0: a run that fails in its first generation can still be resumed
+        run.start()  # config.json and the generation-0 checkpoint, or neither
         return run.loop()
 
 
@@ -552,8 +580,24 @@ def _as_written(env_kwargs: dict) -> dict:
 
 
 def _refuse_existing(run_dir: Path) -> None:
-    if (run_dir / "config.json").exists():
-        raise FileExistsError(f"{run_dir} already holds a run; continue it with `ggp resume {run_dir}` or choose another --out")
+    if not (run_dir / "config.json").exists():
+        return
+    if not any((run_dir / "checkpoints").glob("checkpoint-*.json")):
+        raise FileExistsError(f"{run_dir} holds a config.json but no checkpoint (the run stopped before it wrote one): there is "
+                              f"nothing to resume; remove {run_dir} or choose another --out, and start again")
+    raise FileExistsError(f"{run_dir} already holds a run; continue it with `ggp resume {run_dir}` or choose another --out")
+
+
+def _why(e: OSError) -> str:
+    """What an OSError says, without its file name (the message names the place)."""
+    return e.strerror or str(e)
+
+
+def _os_error(e: OSError, message: str) -> OSError:
+    """An OSError with ``message`` and ``e``'s errno (``str`` of it is the message alone)."""
+    error = OSError(message)
+    error.errno = e.errno
+    return error
 
 
 def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> TrainResult:
@@ -573,6 +617,8 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> T
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise FileNotFoundError(f"run directory not found: {run_dir}")
+    if not (run_dir / "config.json").exists():
+        raise FileNotFoundError(f"{run_dir} holds no run to resume (no config.json): start one with `ggp train ENV_ID --out {run_dir}`")
     allowed = {"generations", "time_limit", "fitness_threshold"}
     bad = sorted(set(overrides) - allowed)
     if bad:

@@ -299,3 +299,72 @@ def test_more_process_workers_than_cpus_is_a_one_line_warning_naming_the_cpu_cou
     assert code == 0
     assert err == ("ggp: warning: workers=2 but this machine has 1 CPU: more worker processes than CPUs, each with its own env, "
                    "make the run no faster; --workers 1 or fewer (or leave it unset) uses every CPU\n")
+
+
+# ---------------------------------------------------------------------- disk full
+TINY = ["CartPole-v1", "--generations", "4", "--checkpoint-every", "2", "--pop-size", "10", "--episodes", "1", "--heldout-episodes", "2",
+        "--env-arg", "max_episode_steps=30", "--quiet"]
+
+
+@pytest.fixture
+def disk_full(monkeypatch):
+    """``disk_full(fragment)``: every file write whose path contains ``fragment`` fails with ENOSPC,
+    as on a full disk; ``monkeypatch.undo()`` frees the space."""
+    import errno
+
+    from ggp_agents.training import files
+
+    real = files.atomic_write_text
+
+    def arm(fragment: str) -> None:
+        def write(path, text):
+            if fragment in str(path):
+                raise OSError(errno.ENOSPC, "No space left on device", str(path))
+            return real(path, text)
+
+        monkeypatch.setattr(files, "atomic_write_text", write)
+
+    return arm
+
+
+@pytest.mark.parametrize("fragment", ["checkpoint-000000", "config.json"])
+def test_a_full_disk_before_the_first_checkpoint_says_start_again_and_starting_again_works(tmp_path, capsys, monkeypatch, disk_full,
+                                                                                           fragment):
+    out = tmp_path / "run"
+    disk_full(fragment)
+    assert main(["train", *TINY, "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err and "No space left on device" in err
+    assert "no checkpoint was written, so there is nothing to resume" in err and "start again with the same `ggp train` command" in err
+    assert "ggp resume" not in err
+    assert not (out / "config.json").exists()
+    monkeypatch.undo()
+    assert main(["resume", str(out), "--quiet"]) == 1
+    assert "holds no run to resume" in capsys.readouterr().err
+    assert main(["train", *TINY, "--out", str(out)]) == 0  # what the message says works
+
+
+def test_a_full_disk_at_a_later_checkpoint_says_which_one_the_run_resumes_from(tmp_path, capsys, monkeypatch, disk_full):
+    out = tmp_path / "run"
+    disk_full("checkpoint-000002")
+    assert main(["train", *TINY, "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cannot write the checkpoint of generation 2" in err
+    assert "saved up to its checkpoint of generation 0" in err and f"ggp resume {out}" in err
+    monkeypatch.undo()
+    assert main(["resume", str(out), "--quiet"]) == 0
+    assert len(read_log(out)) == 4
+
+
+def test_a_run_directory_with_a_config_but_no_checkpoint_is_never_told_to_resume(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["train", *TINY, "--out", str(out)]) == 0
+    for checkpoint in (out / "checkpoints").iterdir():  # as a run left by a full disk before this fix
+        checkpoint.unlink()
+    capsys.readouterr()
+    assert main(["train", *TINY, "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "no checkpoint" in err and "nothing to resume" in err and "ggp resume" not in err
+    assert main(["resume", str(out), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert "stopped before it wrote one" in err and "start again with `ggp train`" in err
