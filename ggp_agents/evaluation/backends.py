@@ -8,6 +8,9 @@ A backend evaluates a generation (:class:`Backend`):
   network on the ``seeds``, bit for bit, whichever backend and however many workers;
 - a candidate whose evaluation raises is tried once more on a freshly made env, then reported
   as :class:`~ggp_agents.evaluation.core.EvaluationError` naming the env id and the candidate;
+- inside a :func:`~ggp_agents.evaluation.core.time_budget` whose deadline passes, ``evaluate``
+  stops between two env steps (or stops its busy workers) and raises
+  :class:`~ggp_agents.evaluation.core.OutOfTime`; the backend stays usable and exact;
 - ``close()``: release envs and workers; calling it again does nothing.
 
 A backend may keep state of its own (self-play's hall of fame): then it also has

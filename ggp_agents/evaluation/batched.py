@@ -37,6 +37,9 @@ bit. For a generation of P networks and K seeds it plays all P * K episodes at o
    about 3x more among 450 envs than among 32). Other envs without a vector form play phase 2
    from the start.
 
+Every phase checks the run's time budget once per step
+(:func:`~ggp_agents.evaluation.core.check_time`; the single envs through the lockstep core).
+
 Why the fitnesses are exactly the serial ones: the vector env reproduces the single env bit for
 bit (parity-tested in ``ggp_envs``); observations are the same float32 values, read as float64
 as :meth:`SpaceAdapter.encode` does; the batched forward pass sums every node in the order of
