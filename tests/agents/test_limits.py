@@ -4,6 +4,10 @@
   cut and discarded, and the run resumes to the uninterrupted result. The slow env
   (``flaky_env.py`` with ``delay`` on chosen seeds) makes one generation take at least a known
   time, so the tests assert what was cut, never how long anything took.
+- An env without a step limit (``CliffWalking-v1``) is capped at ``max_episode_steps``, the same
+  on every backend, recorded and hashed; older config.json files resume without a cap.
+- A huge count is a usage error naming the field, the value and the range, before anything is made.
+- A full disk before the first checkpoint says to start again, never to resume (ENOSPC simulated).
 """
 
 from __future__ import annotations
