@@ -19,6 +19,15 @@ A backend may keep state of its own, such as self-play's hall of fame: the loop 
 A checkpoint holds the state after the last complete generation, so Ctrl-C in the middle of one
 loses only that generation's work.
 
+``time_limit`` is honoured within a generation: the generation's evaluations run in a
+:func:`~ggp_agents.evaluation.core.time_budget` whose clock is the run's training time, and one
+still running at the limit is cut between two env steps (process and Ray workers are stopped) and
+discarded. The run goes back to the state after the last complete generation, writes its
+checkpoint and stops with ``stopped_by="time_limit"``, so a resume with a longer limit gives the
+uninterrupted run's result. The champion's held-out episodes at the end are not cut (they are its
+judgement, and finish in their own time). A run cut before its first generation finishes has no
+champion: :class:`NoChampionError`, saying how to resume.
+
 :func:`train` and :func:`resume` hold the run directory's lock while they write
 (:mod:`~ggp_agents.training.lock`: one writer per directory); ``train`` gives the run its id, and
 ``resume`` loads only that run's checkpoints (:mod:`~ggp_agents.training.files`). The champion is
@@ -45,25 +54,30 @@ import numpy as np
 
 from ggp_agents.allowed_imports import check_env_id
 from ggp_agents.champion import save_champion
-from ggp_agents.config import atomic_write_text, decode_nonfinite, strict_dumps
+from ggp_agents.config import atomic_write_text, decode_nonfinite, loads_checked, strict_dumps
 from ggp_agents.envs import TWO_PLAYER, agent_spaces, resolve
-from ggp_agents.evaluation.backends import make_backend
-from ggp_agents.evaluation.core import EnvTask, EvaluationError, FitnessKeyError
+from ggp_agents.evaluation.backends import make_backend, resolve_backend_name
+from ggp_agents.evaluation.core import EnvTask, EvaluationError, FitnessKeyError, OutOfTime, time_budget
 from ggp_agents.evaluation.serial import evaluate_candidate
 from ggp_agents.selfplay import SelfPlayConfig, SelfPlayTask
 from ggp_agents.spaces import SpaceAdapter
-from ggp_agents.training.bounds import check_memory
+from ggp_agents.training.bounds import check_memory, check_workers
 from ggp_agents.training.champion_policy import ChampionPolicy, top_candidates
 from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config
 from ggp_agents.training.files import RunFiles
 from ggp_agents.training.lock import RunLock
 from ggp_agents.training.seeds import generation_seeds, heldout_seeds
 
-__all__ = ["TrainResult", "resume", "train"]
+__all__ = ["NoChampionError", "TrainResult", "resume", "train"]
 
 #: The settings a config.json written before they existed implies: that version's rules (the best by
-#: training fitness, ties on validation; a stop on a generation's best training fitness).
-_EARLIER_SETTINGS = {"validation_top": 0, "confirmation_episodes": 0}
+#: training fitness, ties on validation; a stop on a generation's best training fitness; no step cap).
+_EARLIER_SETTINGS = {"validation_top": 0, "confirmation_episodes": 0, "max_episode_steps": None}
+
+
+class NoChampionError(EvaluationError):
+    """A run ended without a champion: no candidate had a finite fitness, or the time limit passed
+    before the first generation finished."""
 
 
 @dataclass
@@ -162,7 +176,7 @@ class _Run:
         self.files = files
         run_dir = files.run_dir
         self.run_dir, self.cfg, self.algo_cfg, self.progress = run_dir, cfg, algo_cfg, progress
-        env = resolve(env_id, env_kwargs)
+        env = resolve(env_id, env_kwargs, cfg.max_episode_steps)
         self.env_id, self.env_kwargs = env.env_id, env.env_kwargs
         if selfplay_cfg is not None and not env.two_player:
             raise ValueError(f"selfplay settings are for two-player ids ({', '.join(TWO_PLAYER)}); {env_id} is a one-player env")
@@ -173,13 +187,15 @@ class _Run:
             raise ValueError(
                 f"{env_id} has no reward_threshold, so the run needs a stop: set generations, time_limit or fitness_threshold"
             )
-        check_memory(cfg.algorithm, algo_cfg, self.adapter.n_inputs, self.adapter.n_outputs, cfg.memory_limit_gb, env_id)
+        check_memory(cfg.algorithm, algo_cfg, self.adapter.n_inputs, self.adapter.n_outputs, cfg.memory_limit_gb, env_id,
+                     cfg.episodes)
         self.strategy = ALGORITHMS[cfg.algorithm][0](algo_cfg, self.adapter.n_inputs, self.adapter.n_outputs, seed=cfg.seed)
         if env.two_player:
             self.task = SelfPlayTask(env, fitness_key=cfg.fitness_key, output_activation=algo_cfg.output_activation,
                                      selfplay=self.selfplay_cfg.to_dict())
         else:
             self.task = EnvTask(env, fitness_key=cfg.fitness_key, output_activation=algo_cfg.output_activation)
+            check_workers(resolve_backend_name(cfg.backend, self.task), cfg.workers)
         self.evaluations = 0
         self.env_steps = 0
         self.elapsed = 0.0
@@ -187,7 +203,9 @@ class _Run:
         self.champions = ChampionPolicy(self.strategy, cfg.seed, cfg.validation_episodes, cfg.validation_top, cfg.confirmation_episodes,
                                         validate=not env.two_player)
         self._last_row = None
-        self.backend = None  # made by loop(); may carry state of its own (state_dict/load_state_dict)
+        self.backend = None  # made by generations(); may carry state of its own (state_dict/load_state_dict)
+        self._generation_start = time.perf_counter()  # when the generation running now started
+        self._written = None  # the generation of the last checkpoint written or loaded
         self._backend_state = None
 
     # ------------------------------------------------------------------ files
@@ -214,9 +232,37 @@ class _Run:
         self._snapshot = (self.strategy.generation, self.files.checkpoint_text(self.strategy.generation, state))
 
     def checkpoint(self) -> Path:
-        """Write the last snapshot: a Ctrl-C in the middle of a generation never saves half of one."""
+        """Write the last snapshot: a Ctrl-C in the middle of a generation never saves half of one.
+        A write that fails (a full disk) is an OSError saying which checkpoint the run can resume from."""
         generation, text = self._snapshot
-        return self.files.write_checkpoint(generation, text, self.cfg.keep_checkpoints)
+        try:
+            path = self.files.write_checkpoint(generation, text, self.cfg.keep_checkpoints)
+        except OSError as e:
+            if self._written is None:
+                raise  # a new run's first checkpoint: start() says what to do
+            raise _os_error(e, f"cannot write the checkpoint of generation {generation} in {self.files.checkpoint_dir} ({_why(e)}); "
+                            f"the run is saved up to its checkpoint of generation {self._written}: make room and continue with "
+                            f"`ggp resume {self.run_dir}`") from None
+        self._written = generation
+        return path
+
+    def start(self) -> None:
+        """A new run's first files, config.json and the generation-0 checkpoint (so a run that fails in
+        its first generation can still be resumed), or neither: if one cannot be written (a full
+        disk), what was written is removed, and the OSError says to start again."""
+        try:
+            self.write_config()
+            self.snapshot()
+            self.checkpoint()
+        except OSError as e:
+            for path in (self.files.checkpoint_dir / "checkpoint-000000.json", self.files.config_path):
+                try:
+                    path.unlink()
+                except OSError:
+                    pass
+            raise _os_error(e, f"cannot write the run's first files in {self.run_dir} ({_why(e)}); no checkpoint was written, so "
+                            "there is nothing to resume: make room (or fix the permissions) and start again with the same "
+                            "`ggp train` command") from None
 
     def restore(self, data: dict) -> None:
         """The state of a checkpoint (validated by :meth:`RunFiles.read_checkpoint`); a part the
@@ -241,6 +287,7 @@ class _Run:
         if self._last_row is not None and not isinstance(self._last_row.get("generation"), int):
             raise ValueError(f"{where}: field 'log_row.generation' must be an integer")
         self._backend_state = data.get("backend")
+        self._written = data["generation"]
         self.files.truncate_log(self.strategy.generation, self._last_row)
 
     # ------------------------------------------------------------------- loop
@@ -262,6 +309,31 @@ class _Run:
         return None
 
     def loop(self) -> TrainResult:
+        """Generations until a stop (a generation still running at ``time_limit`` is cut: :meth:`cut`),
+        then the champion's held-out episodes, which are outside the time budget: never cut."""
+        with time_budget(self.cfg.time_limit, self.training_time):
+            stopped_by = self.generations()
+        return self.finish(stopped_by)
+
+    def training_time(self) -> float:
+        """Seconds of training so far, the generation running now included (the time budget's clock)."""
+        return self.elapsed + (time.perf_counter() - self._generation_start)
+
+    def cut(self) -> str:
+        """The time limit passed in the middle of a generation: back to the state after the last
+        complete one (what its checkpoint holds, so a resume goes on exactly as an uninterrupted run),
+        the time spent on the unfinished one counted in this run's figures; the stop reason."""
+        spent = time.perf_counter() - self._generation_start
+        data = loads_checked(self._snapshot[1], "the last complete generation's state", "checkpoint")
+        self.strategy.load_state_dict(data["strategy"])
+        t = data["trainer"]
+        self.evaluations, self.env_steps, self.last_best = int(t["evaluations"]), int(t["env_steps"]), float(t["last_best"])
+        self.champions.restore(t)
+        self.elapsed = float(t["elapsed"]) + spent
+        return "time_limit"
+
+    def generations(self) -> str:
+        """Ask, evaluate, tell, log and checkpoint until :meth:`stop_reason` gives one; the reason."""
         cfg, strategy = self.cfg, self.strategy
         backend = self.backend = make_backend(cfg.backend, self.task, workers=cfg.workers, address=cfg.address, timeout=cfg.worker_timeout)
         if self._backend_state is not None and hasattr(backend, "load_state_dict"):
@@ -275,7 +347,7 @@ class _Run:
         stopped_by = None
         try:
             while (stopped_by := self.stop_reason()) is None:
-                start = time.perf_counter()
+                start = self._generation_start = time.perf_counter()
                 candidates = strategy.ask()
                 networks = [strategy.network(c) for c in candidates]
                 result = backend.evaluate(networks, generation_seeds(cfg.seed, strategy.generation, cfg.episodes))
@@ -313,12 +385,14 @@ class _Run:
                 bar.close()
             print(f"\ninterrupted: checkpoint {path} written; continue with:\n  ggp resume {self.run_dir}")
             raise
+        except OutOfTime:
+            stopped_by = self.cut()
         finally:
             backend.close()
         if bar is not None:
             bar.close()
         self.checkpoint()
-        return self.finish(stopped_by)
+        return stopped_by
 
     def champion_figures(self) -> dict:
         """The champion's columns of a log row."""
@@ -332,8 +406,14 @@ class _Run:
     def finish(self, stopped_by: str) -> TrainResult:
         strategy, cfg = self.strategy, self.cfg
         champion, fitness = self.champions.final()
+        if champion is None and stopped_by == "time_limit":
+            raise NoChampionError(
+                f"the time limit ({cfg.time_limit:g} s) passed before the first generation on {self.env_id} finished, so there "
+                f"is no champion yet; {self.run_dir} holds the run's settings and its generation-0 checkpoint: continue with "
+                f"`ggp resume {self.run_dir} --time-limit SECONDS` and a longer limit"
+            )
         if champion is None:
-            raise EvaluationError(
+            raise NoChampionError(
                 f"no candidate had a finite fitness on {self.env_id} in {strategy.generation} generation(s), so there is no champion"
             )
         network = strategy.network(champion)
@@ -419,6 +499,7 @@ class _Run:
             generation=self.strategy.generation,
             run_id=self.files.run_id,
             config_hash=self.files.hash,
+            max_episode_steps=self.task.env.step_cap,
         )
 
 
@@ -489,9 +570,7 @@ def train(
     run = _Run(RunFiles(run_dir, uuid.uuid4().hex), env_id, env_kwargs, cfg, algo_cfg, progress, _selfplay_config(selfplay))
     with RunLock(run_dir):
         _refuse_existing(run_dir)  # again, under the lock: another train may have started it meanwhile
-        run.write_config()
-        run.snapshot()
-        run.checkpoint()  # generation 0: a run that fails in its first generation can still be resumed
+        run.start()  # config.json and the generation-0 checkpoint, or neither
         return run.loop()
 
 
@@ -505,8 +584,24 @@ def _as_written(env_kwargs: dict) -> dict:
 
 
 def _refuse_existing(run_dir: Path) -> None:
-    if (run_dir / "config.json").exists():
-        raise FileExistsError(f"{run_dir} already holds a run; continue it with `ggp resume {run_dir}` or choose another --out")
+    if not (run_dir / "config.json").exists():
+        return
+    if not any((run_dir / "checkpoints").glob("checkpoint-*.json")):
+        raise FileExistsError(f"{run_dir} holds a config.json but no checkpoint (the run stopped before it wrote one): there is "
+                              f"nothing to resume; remove {run_dir} or choose another --out, and start again")
+    raise FileExistsError(f"{run_dir} already holds a run; continue it with `ggp resume {run_dir}` or choose another --out")
+
+
+def _why(e: OSError) -> str:
+    """What an OSError says, without its file name (the message names the place)."""
+    return e.strerror or str(e)
+
+
+def _os_error(e: OSError, message: str) -> OSError:
+    """An OSError with ``message`` and ``e``'s errno (``str`` of it is the message alone)."""
+    error = OSError(message)
+    error.errno = e.errno
+    return error
 
 
 def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> TrainResult:
@@ -514,7 +609,8 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> T
 
     ``overrides`` may change the stop settings (``generations``, ``time_limit``,
     ``fitness_threshold``) to extend a finished run. A run whose config.json predates
-    ``validation_top`` and ``confirmation_episodes`` goes on by the rules it started with (both 0).
+    ``validation_top`` and ``confirmation_episodes`` goes on by the rules it started with (both 0),
+    and one that predates ``max_episode_steps`` without a step cap, as it started.
 
     The run directory is locked while it runs (another writer is a
     :class:`~ggp_agents.training.lock.RunInUseError`); only this run's checkpoints are loaded, a
@@ -525,6 +621,8 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> T
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise FileNotFoundError(f"run directory not found: {run_dir}")
+    if not (run_dir / "config.json").exists():
+        raise FileNotFoundError(f"{run_dir} holds no run to resume (no config.json): start one with `ggp train ENV_ID --out {run_dir}`")
     allowed = {"generations", "time_limit", "fitness_threshold"}
     bad = sorted(set(overrides) - allowed)
     if bad:
