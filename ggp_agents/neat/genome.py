@@ -361,10 +361,15 @@ def compile_genome(genome: Genome, n_inputs: int, n_outputs: int, hidden_activat
     first_hidden = n_inputs + n_outputs
     preds: dict[int, list[tuple[int, float]]] = {}
     rpreds: dict[int, list[tuple[int, float]]] = {}
-    if any(i == o or n_inputs <= i < first_hidden for i, o, _, e in genome.conns.values() if e) or _has_cycle(genome):
+    forward = [(i, o, w) for i, o, w, e in genome.conns.values() if e]
+    # Unless a connection is a self-loop or leaves an output, the outputs are sinks, and a sink is
+    # on no cycle: only the connections into other nodes (few: hidden ones) can close one.
+    if any(i == o or n_inputs <= i < first_hidden for i, o, _ in forward) or _has_cycle(
+        [(i, o) for i, o, _ in forward if not n_inputs <= o < first_hidden]
+    ):
         forward, backward = split_recurrent(genome, n_inputs, n_outputs)
     else:  # the common case: every enabled connection is feed-forward, in the genes' order
-        forward, backward = [(i, o, w) for i, o, w, e in genome.conns.values() if e], []
+        backward = []
     for i, o, w in forward:
         preds.setdefault(o, []).append((i, w))
     for i, o, w in backward:
@@ -436,15 +441,14 @@ def compile_genome(genome: Genome, n_inputs: int, n_outputs: int, hidden_activat
     return Network(n_inputs, n_outputs, tuple(weights), tuple(biases), hidden_activation, output_activation, tuple(keys), tuple(recurrent))
 
 
-def _has_cycle(genome: Genome) -> bool:
-    """Whether the enabled connections close a cycle (Kahn's algorithm: a cycle leaves nodes unsorted)."""
+def _has_cycle(edges: list[tuple[int, int]]) -> bool:
+    """Whether the ``(in, out)`` edges close a cycle (Kahn's algorithm: a cycle leaves nodes unsorted)."""
     succ: dict[int, list[int]] = {}
     indeg: dict[int, int] = {}
-    for i, o, _, e in genome.conns.values():
-        if e:
-            succ.setdefault(i, []).append(o)
-            indeg[o] = indeg.get(o, 0) + 1
-            indeg.setdefault(i, 0)
+    for i, o in edges:
+        succ.setdefault(i, []).append(o)
+        indeg[o] = indeg.get(o, 0) + 1
+        indeg.setdefault(i, 0)
     ready = [n for n, d in indeg.items() if d == 0]
     seen = 0
     while ready:

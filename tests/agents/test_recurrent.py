@@ -64,6 +64,20 @@ def test_a_cycle_is_broken_at_its_newest_connection():
     forward, recurrent = split_recurrent(g, 2, 1)
     assert recurrent == [(4, 3, 0.5)] and (3, 4, 1.0) in forward
     assert not compile_genome(Genome({2: 0.0}, {0: (0, 2, 1.0, True)}), 2, 1, "tanh", "tanh").is_recurrent
+    assert compile_genome(g, 2, 1, "tanh", "tanh").is_recurrent  # a cycle among hidden nodes only
+
+
+def test_a_network_is_recurrent_exactly_when_its_genome_has_a_recurrent_connection():
+    neat = NEAT(NEATConfig(pop_size=40, network="recurrent", add_connection_rate=0.7, add_node_rate=0.3), 3, 2, seed=11)
+    rng = np.random.default_rng(11)
+    kinds = set()
+    for _ in range(6):
+        for g in neat.ask():
+            recurrent = bool(split_recurrent(g, 3, 2)[1])
+            assert neat.network(g).is_recurrent == recurrent
+            kinds.add(recurrent)
+        neat.tell(rng.random(40).tolist())
+    assert kinds == {True, False}  # both kinds were checked
 
 
 def test_the_state_resets_at_each_episode_start(tmp_path):
