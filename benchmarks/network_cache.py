@@ -14,6 +14,9 @@ batched backend and, in every generation, times
   checked equal, array by array, to a freshly compiled one;
 * **evaluate**: the batched backend's ``evaluate`` of the generation, for scale.
 
+Times are CPU time of this process (``time.process_time``), steadier than wall time when other
+programs share the cores.
+
 It prints the medians per generation (ms), the share of candidates found in the previous
 generation (NEAT's elites: one champion per species of more than ``elite_species_size``
 members; CNE's ``elitism``), and what the cache would save per generation and over the run.
@@ -57,9 +60,10 @@ def same_network(a, b) -> bool:
 
 
 def timed(fn, *args):
-    t = time.perf_counter()
+    """``fn(*args)`` and the CPU seconds it took (process time: steadier than wall time on a shared machine)."""
+    t = time.process_time()
     out = fn(*args)
-    return out, time.perf_counter() - t
+    return out, time.process_time() - t
 
 
 def build_all(strategy, candidates) -> list:
@@ -136,7 +140,7 @@ def main(argv=None) -> int:
                      f"{run:+.3f} s of {whole:.2f} s ({run / whole:+.1%})"])
         print(f"{algorithm}: best fitness {r['best']:.2f} after {args.generations} generations", file=sys.stderr, flush=True)
     print(f"`python benchmarks/network_cache.py --algorithm {args.algorithm} --generations {args.generations} --seed {args.seed}` "
-          f"({ENV_ID}, batched backend, medians per generation over generations 1-{args.generations - 1}; every reused network "
+          f"({ENV_ID}, batched backend, CPU ms, medians per generation over generations 1-{args.generations - 1}; every reused network "
           "checked equal to a fresh compile; 'saved over the run' is of build + evaluate)")
     print()
     print(markdown_table(header, rows))
