@@ -23,7 +23,8 @@ from .._base import GameEnv
 from ..canvas import load_pygame
 from ..keys import key_bindings
 from . import chipmunk
-from .level import ROWS, TILE, Level, resolve_level
+from .level import ROWS, TILE, Level
+from .level_set import describe_levels, draw_index, resolve_levels, seed_rng
 from .observation import (
     DEADLY,
     ENEMY_VIEW_X,
@@ -227,14 +228,25 @@ class PlatformerEnv(GameEnv):
             (5, jump), (5, jump, run), (6, ["LEFT"]), (6, ["LEFT"], jump), (6, ["LEFT"], run), (6, ["LEFT"], run, jump),
         )
 
-    def __init__(self, level: int | str | os.PathLike | Level = 1, render_mode: str | None = None):
+    def __init__(self, level: int | str | os.PathLike | Level | list = 1, render_mode: str | None = None):
         super().__init__(render_mode)
         self.action_space = spaces.Discrete(len(ACTIONS))
         low = np.array([-1, -1, 0, 0, 0] + [-1] * N_TILES + [-1, -1, 0] * 2, dtype=np.float32)
         high = np.ones(len(OBS_NAMES), dtype=np.float32)
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
-        self.set_level(resolve_level(level))
+        self.levels, self.level_labels = resolve_levels(level)
+        self.level_index = 0  # the episode's level: self.levels[self.level_index]
+        self.set_level(self.levels[0])
         self._reset_state()
+
+    # ------------------------------------------------------------------------------ level set
+    def level_set(self) -> dict:
+        """The levels this env's episodes play, as JSON data (:mod:`ggp_envs.platformer.level_set`)."""
+        return describe_levels(self.levels, self.level_labels)
+
+    def seed_level(self, seed: int):
+        """The label of the level ``reset(seed=seed)`` plays: a shipped level's number, a file's path or ``text:<hash>``."""
+        return self.level_labels[draw_index(seed_rng(seed), len(self.levels))]
 
     # -------------------------------------------------------------------------------- building
     def set_level(self, level: Level) -> None:
@@ -337,7 +349,10 @@ class PlatformerEnv(GameEnv):
     # ------------------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed, options=options)
-        if self.steps:  # Chipmunk keeps some history in a space: start each episode from a new one
+        if len(self.levels) > 1 and self.levels[index := draw_index(self.np_random, len(self.levels))] is not self.level:
+            self.level_index = index  # the episode's level, drawn from the seed (nothing is drawn for one level)
+            self.set_level(self.levels[index])  # with a new pymunk space
+        elif self.steps:  # Chipmunk keeps some history in a space: start each episode from a new one
             self._build_space()
         self._reset_state(self.np_random)
         if self.render_mode == "human":

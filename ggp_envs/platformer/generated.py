@@ -11,7 +11,8 @@ import inspect
 
 from .._base import GameEnv, check_range
 from .env import PlatformerEnv
-from .generator import Difficulty, generate, resolve_difficulty
+from .generator import DIFFICULTIES, Difficulty, generate, resolve_difficulty
+from .level_set import describe_generated, seed_rng
 
 __all__ = ["MAX_LEVEL_INDEX", "PlatformerGenEnv"]
 
@@ -117,10 +118,26 @@ class PlatformerGenEnv(PlatformerEnv):
         self.level_index = self.start_level
         super().__init__(level=generate(self.level_index, self.difficulty), render_mode=render_mode)
 
+    def _draw(self, rng) -> int:
+        """An episode's level index, drawn from ``rng`` (the env's ``np_random`` just after seeding)."""
+        return self.start_level + int(rng.integers(self.num_levels or MAX_LEVEL_INDEX))
+
+    def level_set(self) -> dict:
+        """The levels this env's episodes play, as JSON data (:mod:`ggp_envs.platformer.level_set`); the
+        unseen ones (``unseen_kwargs``) of a fixed set of N are the indices from ``start_level + N`` on."""
+        name = next((k for k, v in DIFFICULTIES.items() if v == self.difficulty), None)
+        described = describe_generated(self.start_level, self.num_levels, self.difficulty, name)
+        if self.num_levels and self.start_level + self.num_levels > MAX_LEVEL_INDEX:
+            described["unseen_kwargs"] = None  # no index is left above the set
+        return described
+
+    def seed_level(self, seed: int) -> int:
+        """The index of the level ``reset(seed=seed)`` plays."""
+        return self._draw(seed_rng(seed))
+
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         GameEnv.reset(self, seed=seed, options=options)
-        k = int(self.np_random.integers(self.num_levels or MAX_LEVEL_INDEX))
-        self.level_index = self.start_level + k
+        self.level_index = self._draw(self.np_random)
         self.set_level(generate(self.level_index, self.difficulty))  # a new pymunk space, every episode
         self._reset_state(self.np_random)
         if self.render_mode == "human":
