@@ -11,10 +11,12 @@ Schema (``format_version`` 3)::
       "network": <Network.to_dict()>,   # what plays
       "genome": <the algorithm's candidate as data>,
       "fitness": <training fitness>, "heldout": {"episodes", "mean", "std", "fitness_key"},
-      "seed": <run seed>, "generation": <generations trained>
+      "seed": <run seed>, "generation": <generations trained>,
+      "levels": {"training", "validation", "heldout", ...} | null   # the run's level sets (ggp_agents.training.levels)
     }
 
-Version 3 added the run's identity and strict JSON (a non-finite figure, such as the held-out
+``levels`` was added to version 3 without a new version (a file without it is a run on an env
+without a level set, or from before level sets). Version 3 added the run's identity and strict JSON (a non-finite figure, such as the held-out
 mean of a run without held-out episodes, is the string ``"NaN"``; see
 :func:`ggp_agents.config.strict_dumps`); version 2 recurrent networks (the network's
 ``"recurrent"`` weights); version 1 files, which hold only feed-forward networks, load and play as
@@ -51,12 +53,13 @@ _REQUIRED = ("algorithm", "env_id", "env_kwargs", "spaces", "network", "fitness"
 #: The type each field must have: JSON's names for what a message prints.
 _TYPES = {"algorithm": (str, "a string"), "env_id": (str, "a string"), "env_kwargs": (dict, "an object"), "spaces": (dict, "an object"),
           "network": (dict, "an object"), "fitness": ((int, float), "a number"), "seed": (int, "an integer"),
-          "heldout": ((dict, type(None)), "an object or null"), "generation": ((int, type(None)), "an integer or null")}
+          "heldout": ((dict, type(None)), "an object or null"), "generation": ((int, type(None)), "an integer or null"),
+          "levels": ((dict, type(None)), "an object or null")}
 
 
 def save_champion(
     path, *, algorithm, env_id, env_kwargs, adapter: SpaceAdapter, network: Network, genome, fitness, heldout, seed, generation,
-    run_id: str | None = None, config_hash: str | None = None,
+    run_id: str | None = None, config_hash: str | None = None, levels: dict | None = None,
 ) -> None:
     data = {
         "format": FORMAT,
@@ -74,6 +77,7 @@ def save_champion(
         "heldout": heldout,
         "seed": seed,
         "generation": generation,
+        "levels": levels,
     }
     atomic_write_text(path, strict_dumps(data) + "\n")
 

@@ -69,7 +69,7 @@ def _on_sigterm(signum, frame):
 # ---------------------------------------------------------------------------- helpers
 
 
-def parse_env_args(items: list[str] | None) -> dict:
+def parse_env_args(items: list[str] | None, option: str = "--env-arg") -> dict:
     """``["gap_size=120", "name=foo"]`` -> ``{"gap_size": 120, "name": "foo"}``.
 
     A value is read as JSON when it parses (numbers, ``true``/``false``, ``null``, lists,
@@ -81,9 +81,9 @@ def parse_env_args(items: list[str] | None) -> dict:
         key, sep, text = item.partition("=")
         key = key.strip()
         if not sep or not key:
-            raise ValueError(f"--env-arg {item!r} is not KEY=VALUE (for example --env-arg gap_size=120)")
+            raise ValueError(f"{option} {item!r} is not KEY=VALUE (for example {option} gap_size=120)")
         if key in kwargs:
-            raise ValueError(f"--env-arg {key} is given twice")
+            raise ValueError(f"{option} {key} is given twice")
         try:
             kwargs[key] = json.loads(text)
         except ValueError:
@@ -243,7 +243,16 @@ _FLAGS = {
     "fitness_threshold": "--threshold", "fitness_key": "--fitness-key", "heldout_episodes": "--heldout-episodes",
     "validation_episodes": "--validation-episodes", "validation_top": "--validation-top", "confirmation_episodes": "--confirmation-episodes",
     "checkpoint_every": "--checkpoint-every", "keep_checkpoints": "--keep-checkpoints", "memory_limit_gb": "--memory-limit",
+    "cover_levels": "--cover-levels",
 }
+
+
+def _on_off(text: str) -> bool:
+    """``true``/``false`` (also ``yes``/``no``, ``on``/``off``, ``1``/``0``) for a yes-or-no option."""
+    value = {"true": True, "yes": True, "on": True, "1": True, "false": False, "no": False, "off": False, "0": False}.get(text.lower())
+    if value is None:
+        raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
+    return value
 
 
 def cmd_train(args) -> int:
@@ -252,6 +261,7 @@ def cmd_train(args) -> int:
 
     try:
         env_kwargs = parse_env_args(args.env_arg)
+        heldout_env_kwargs = None if args.heldout_env_arg is None else parse_env_args(args.heldout_env_arg, "--heldout-env-arg")
         resolve(args.env_id)  # an unknown id is a usage error (its arguments are checked with the env)
     except ValueError as e:
         raise UsageError(str(e)) from None
@@ -269,7 +279,7 @@ def cmd_train(args) -> int:
     start = time.perf_counter()
     result = train(
         args.env_id, algorithm, config=config, env_kwargs=env_kwargs, out=out, progress=not args.quiet,
-        selfplay=args.selfplay_config, **settings
+        selfplay=args.selfplay_config, heldout_env_kwargs=heldout_env_kwargs, **settings
     )
     _print_summary(result, time.perf_counter() - start)
     return 0
@@ -310,6 +320,15 @@ def _threshold_lines(result, train: dict) -> tuple[str | None, str, str | None]:
     return verdict, stopped, note
 
 
+def _level_rows(levels: dict | None) -> list[tuple[str, str]]:
+    """The summary's rows on a level set: the levels trained on and the ones held out."""
+    if not levels:
+        return []
+    training, heldout = levels.get("training") or {}, levels.get("heldout") or {}
+    held = heldout.get("summary", "?") + (" (the training levels: no held-out levels given)" if levels.get("heldout_on_training_levels") else "")
+    return [("training levels", training.get("summary", "?")), ("held-out levels", held)]
+
+
 def _print_summary(result, wall: float) -> None:
     run_dir = Path(result.run_dir)
     try:
@@ -335,6 +354,7 @@ def _print_summary(result, wall: float) -> None:
                                   "(the champion was chosen on them)")] if result.validation is not None else []),
         ("held-out fitness", heldout),
         *([("threshold", threshold)] if threshold is not None else []),
+        *_level_rows(result.levels),
         ("stopped by", stopped),
         ("run directory", str(run_dir)),
         ("champion", str(champion)),
@@ -581,10 +601,15 @@ def build_parser() -> argparse.ArgumentParser:
     _add_setting(p, "checkpoint_every", "N", type=int)
     _add_setting(p, "keep_checkpoints", "N", type=int)
     _add_setting(p, "memory_limit_gb", "GB", type=float)
+    _add_setting(p, "cover_levels", "true|false", type=_on_off)
     p.add_argument("--out", metavar="DIR", help="the run directory (default: runs/<env>-<algo>-seed<S>-<time>)")
     p.add_argument("--env-arg", action="append", metavar="KEY=VALUE",
                    help="a keyword argument for gym.make, repeatable; VALUE is read as JSON when it parses "
                    "(gap_size=120 is a number, name=foo a string)")
+    p.add_argument("--heldout-env-arg", action="append", metavar="KEY=VALUE",
+                   help="an env argument overriding --env-arg for the champion's held-out episodes, repeatable: levels it never "
+                   "trained on (e.g. --env-arg 'level=[1, 2]' --heldout-env-arg 'level=[3]'); default: the env's unseen levels "
+                   "where it names them (ggp/PlatformerGen-v0 with num_levels=N: from start_level+N on), else the training env")
     p.add_argument("--config", metavar="FILE", help="the algorithm's config, a .toml or .json file of NEATConfig or CNEConfig fields")
     p.add_argument("--selfplay-config", metavar="FILE",
                    help="for a two-player id (ggp/pong_v0): a .toml or .json file of SelfPlayConfig fields (match length, opponents, hall of fame)")

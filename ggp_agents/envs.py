@@ -13,6 +13,9 @@ of asking again. It holds:
 - whether the id has an **exact vector form** (:func:`exact_vector_class`) and its
   ``reward_threshold``.
 
+:func:`level_set` reads an env's **level set** (the levels its episodes play, and which one a
+reset seed plays), where the env describes one (the platformers: :mod:`ggp_envs.platformer.level_set`).
+
 An unknown id is a ``ValueError`` that suggests the nearest registered ids (or, for an id
 written PettingZoo's way, the self-play ids); arguments the env refuses are a ``ValueError``
 naming the env.
@@ -24,7 +27,9 @@ import difflib
 import importlib
 import json
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import gymnasium as gym
 import pettingzoo
@@ -39,8 +44,10 @@ __all__ = [
     "TWO_PLAYER",
     "EnvRef",
     "TwoPlayerGame",
+    "LevelSet",
     "agent_spaces",
     "exact_vector_class",
+    "level_set",
     "make_env",
     "plain_time_limit",
     "resolve",
@@ -292,3 +299,42 @@ def plain_time_limit(env) -> tuple[bool, int | None]:
             return False, None
         env = env.env
     return True, limit
+
+
+# ---------------------------------------------------------------------------- level sets
+@dataclass(frozen=True)
+class LevelSet:
+    """The levels an env's episodes play, as the env describes them (``env.level_set()``: JSON data
+    with ``count``, ``summary`` and ``unseen_kwargs``), and ``seed_level(seed)``: the label of the
+    level ``env.reset(seed=seed)`` plays (the env's own method)."""
+
+    description: dict
+    seed_level: Callable[[int], Any]
+
+    @property
+    def count(self) -> int | None:
+        """How many distinct levels the episodes draw from (None: unlimited)."""
+        return self.description.get("count")
+
+    @property
+    def summary(self) -> str:
+        return str(self.description.get("summary", ""))
+
+
+def level_set(env: gym.Env, where: str = "the env") -> LevelSet | None:
+    """The level set of ``env`` if its unwrapped env offers ``level_set()`` and ``seed_level(seed)``
+    (the protocol of :mod:`ggp_envs.platformer.level_set`), else None. A description that is not a
+    JSON object with an integer ``count`` >= 1 (or null) is a ValueError naming ``where``."""
+    base = env.unwrapped
+    describe, seed_level = getattr(base, "level_set", None), getattr(base, "seed_level", None)
+    if not callable(describe) or not callable(seed_level):
+        return None
+    description = describe()
+    try:
+        description = json.loads(json.dumps(description, allow_nan=False))
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{where}: level_set() must return JSON data: {e}") from None
+    count = description.get("count") if isinstance(description, dict) else None
+    if not isinstance(description, dict) or not (count is None or (isinstance(count, int) and not isinstance(count, bool) and count >= 1)):
+        raise ValueError(f"{where}: level_set() must return a JSON object whose 'count' is an integer >= 1 or null, got {description!r:.200}")
+    return LevelSet(description, seed_level)

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ggp_agents.training.seeds import confirmation_seeds, validation_seeds
+from ggp_agents.training.seeds import SeedStreams
 
 __all__ = ["ChampionPolicy", "top_candidates"]
 
@@ -57,8 +57,9 @@ class ChampionPolicy:
     """The run's champion (see the module docstring); ``validate`` is False for self-play."""
 
     def __init__(self, strategy, seed: int, validation_episodes: int, validation_top: int = 0, confirmation_episodes: int = 0,
-                 validate: bool = True):
+                 validate: bool = True, streams: SeedStreams | None = None):
         self.strategy = strategy
+        self.streams = streams or SeedStreams(seed)  # on a level set, spread over its levels
         self.seed, self.episodes, self.confirmation_episodes = int(seed), int(validation_episodes), int(confirmation_episodes)
         self.validate = validate and validation_episodes > 0
         self.top_n = int(validation_top) if self.validate else 0
@@ -76,7 +77,7 @@ class ChampionPolicy:
 
     def validation(self, networks: list, backend) -> tuple[list[float], int]:
         """Each network's mean fitness on the validation seeds (one evaluation), and the env steps it took."""
-        result = backend.evaluate(networks, validation_seeds(self.seed, self.episodes))
+        result = backend.evaluate(networks, self.streams.validation(self.episodes))
         return [float(x) for x in result.fitnesses], result.steps
 
     def update(self, top: list, networks: list, backend) -> int:
@@ -127,7 +128,7 @@ class ChampionPolicy:
         estimate = champion["fitness"] if champion["validation"] is None else champion["validation"]
         if not estimate >= threshold:
             return 0
-        seeds = confirmation_seeds(self.seed, self.attempts, self.confirmation_episodes)
+        seeds = self.streams.confirmation(self.attempts, self.confirmation_episodes)
         result = backend.evaluate([self._network(champion["candidate"])], seeds)
         self.attempts += 1
         champion["confirmation"] = float(result.fitnesses[0])

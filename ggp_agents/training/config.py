@@ -53,6 +53,10 @@ class TrainConfig(Config):
         20, "episodes on fresh confirmation seeds a champion whose validation mean reaches fitness_threshold plays; "
         "the run stops only if their mean reaches it too (0: stop when a generation's best training fitness reaches it)", low=0,
     )
+    cover_levels: bool = option(
+        True, "on an env that plays a set of N levels (the platformers), a stream's K episodes play min(K, N) distinct "
+        "levels, seeds being passed over until a new level comes up (False: each seed's level as it falls)",
+    )
     memory_limit_gb: float = option(
         8.0, "refuse a run whose population is estimated to need more memory than this, in GB (training/bounds.py)", low=0.0,
         low_open=True,

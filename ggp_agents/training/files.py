@@ -86,6 +86,8 @@ def config_hash(config: dict) -> str:
     self-play configs. Two runs with the same hash and seed give the same result."""
     train = {k: v for k, v in config["train"].items() if k not in NOT_HASHED}
     keyed = {k: config.get(k) for k in ("env_id", "env_kwargs", "algorithm_config", "selfplay_config", "spaces")}
+    if config.get("heldout_env_kwargs"):  # only when set, so that the hash of a run from before them is unchanged
+        keyed["heldout_env_kwargs"] = config["heldout_env_kwargs"]
     return hashlib.sha256(strict_dumps({**keyed, "train": train}, sort_keys=True).encode()).hexdigest()
 
 
@@ -121,6 +123,8 @@ def _check_config(data: dict, path) -> dict:
     check_field(data, "train", (dict,), path)
     check_field(data, "algorithm_config", (dict,), path)
     check_field(data, "selfplay_config", (dict, type(None)), path, optional=True)
+    check_field(data, "heldout_env_kwargs", (dict, type(None)), path, optional=True)
+    check_field(data, "levels", (dict, type(None)), path, optional=True)
     check_field(data, "fitness_threshold", (float, type(None)), path, optional=True)
     check_field(data, "run_id", (str, type(None)), path, optional=True)
     check_field(data, "config_hash", (str, type(None)), path, optional=True)

@@ -56,14 +56,15 @@ from ggp_agents.training.bounds import check_memory
 from ggp_agents.training.champion_policy import ChampionPolicy, top_candidates
 from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config
 from ggp_agents.training.files import RunFiles
+from ggp_agents.training.levels import RunLevels
 from ggp_agents.training.lock import RunLock
-from ggp_agents.training.seeds import generation_seeds, heldout_seeds
 
 __all__ = ["TrainResult", "resume", "train"]
 
 #: The settings a config.json written before they existed implies: that version's rules (the best by
-#: training fitness, ties on validation; a stop on a generation's best training fitness).
-_EARLIER_SETTINGS = {"validation_top": 0, "confirmation_episodes": 0}
+#: training fitness, ties on validation; a stop on a generation's best training fitness; seeds not
+#: spread over a level set).
+_EARLIER_SETTINGS = {"validation_top": 0, "confirmation_episodes": 0, "cover_levels": False}
 
 
 @dataclass
@@ -92,6 +93,7 @@ class TrainResult:
     confirmation: float | None = None
     solved: bool | None = None
     heldout_retries: int = 0
+    levels: dict | None = None  # the training, validation and held-out levels (RunLevels.record), None without a level set
 
     def summary(self) -> dict:
         return {
@@ -108,6 +110,7 @@ class TrainResult:
             "env_steps": self.env_steps,
             "elapsed": self.elapsed,
             "stopped_by": self.stopped_by,
+            "levels": self.levels,
         }
 
 
@@ -158,7 +161,8 @@ def log_row(generation: int, networks, result, seconds: float, metrics: dict, to
 class _Run:
     """One training run's state (shared by :func:`train` and :func:`resume`)."""
 
-    def __init__(self, files: RunFiles, env_id: str, env_kwargs: dict, cfg: TrainConfig, algo_cfg, progress: bool, selfplay_cfg=None):
+    def __init__(self, files: RunFiles, env_id: str, env_kwargs: dict, cfg: TrainConfig, algo_cfg, progress: bool, selfplay_cfg=None,
+                 heldout_env_kwargs: dict | None = None):
         self.files = files
         run_dir = files.run_dir
         self.run_dir, self.cfg, self.algo_cfg, self.progress = run_dir, cfg, algo_cfg, progress
@@ -180,12 +184,15 @@ class _Run:
                                      selfplay=self.selfplay_cfg.to_dict())
         else:
             self.task = EnvTask(env, fitness_key=cfg.fitness_key, output_activation=algo_cfg.output_activation)
+        self.levels = RunLevels(self.task, heldout_env_kwargs, cfg.cover_levels)  # the level sets, and the held-out task
+        self.streams = self.levels.streams(cfg.seed)
+        self.level_record = self.levels.record(self.streams, cfg.validation_episodes, cfg.heldout_episodes)
         self.evaluations = 0
         self.env_steps = 0
         self.elapsed = 0.0
         self.last_best = -math.inf
         self.champions = ChampionPolicy(self.strategy, cfg.seed, cfg.validation_episodes, cfg.validation_top, cfg.confirmation_episodes,
-                                        validate=not env.two_player)
+                                        validate=not env.two_player, streams=self.streams)
         self._last_row = None
         self.backend = None  # made by loop(); may carry state of its own (state_dict/load_state_dict)
         self._backend_state = None
@@ -195,6 +202,8 @@ class _Run:
         self.files.write_config({
             "env_id": self.env_id,
             "env_kwargs": self.env_kwargs,
+            "heldout_env_kwargs": self.levels.heldout_env_kwargs,
+            "levels": self.level_record,
             "train": self.cfg.to_dict(),
             "algorithm_config": self.algo_cfg.to_dict(),
             "selfplay_config": None if self.selfplay_cfg is None else self.selfplay_cfg.to_dict(),
@@ -274,7 +283,8 @@ class _Run:
                 start = time.perf_counter()
                 candidates = strategy.ask()
                 networks = [strategy.network(c) for c in candidates]
-                result = backend.evaluate(networks, generation_seeds(cfg.seed, strategy.generation, cfg.episodes))
+                seeds = self.streams.generation(strategy.generation, cfg.episodes)
+                result = backend.evaluate(networks, seeds)
                 if not np.isfinite(np.asarray(result.fitnesses, dtype=np.float64)).any():
                     raise EvaluationError(
                         f"every candidate's fitness on {self.env_id} in generation {strategy.generation + 1} is NaN or infinite: "
@@ -293,6 +303,8 @@ class _Run:
                     "best_so_far": strategy.best_fitness, **self.champion_figures(),
                     "evaluations": self.evaluations, "env_steps": self.env_steps, "elapsed": self.elapsed,
                 })
+                if (levels := self.levels.labels(seeds)) is not None:
+                    row["levels"] = levels  # the level each training episode played
                 if hasattr(backend, "after_generation"):  # a stateful evaluator (self-play's hall of fame)
                     row.update(backend.after_generation(strategy, result) or {})
                 self.last_best = row["best"]
@@ -359,6 +371,7 @@ class _Run:
             confirmation=figures["champion_confirmation"],
             solved=solved,
             heldout_retries=retries,
+            levels=self.level_record,
         )
         self.save_champion(network, genome, fitness, {"episodes": cfg.heldout_episodes, "mean": mean, "std": std,
                                                       "fitness_key": cfg.fitness_key, "retries": retries})
@@ -372,9 +385,10 @@ class _Run:
         if not cfg.heldout_episodes:
             return [], 0
         fitnesses, retries = [], 0
-        env, adapter = self.task.make()
+        task = self.levels.heldout_task  # on a level set: the held-out levels
+        env, adapter = task.make()
         try:
-            for s in heldout_seeds(cfg.seed, cfg.heldout_episodes):
+            for s in self.streams.heldout(cfg.heldout_episodes):
                 try:
                     fitnesses.append(evaluate_candidate(env, adapter, network, [s], cfg.fitness_key)[0])
                     continue
@@ -387,7 +401,7 @@ class _Run:
                     env.close()
                 except Exception:  # a broken env may not close; the error to report is the first one
                     pass
-                env, adapter = self.task.make()
+                env, adapter = task.make()
                 try:
                     fitnesses.append(evaluate_candidate(env, adapter, network, [s], cfg.fitness_key)[0])
                 except Exception as e:
@@ -415,6 +429,7 @@ class _Run:
             generation=self.strategy.generation,
             run_id=self.files.run_id,
             config_hash=self.files.hash,
+            levels=self.level_record,
         )
 
 
@@ -459,6 +474,7 @@ def train(
     out: str | os.PathLike | None = None,
     progress: bool = False,
     selfplay=None,
+    heldout_env_kwargs: dict | None = None,
     **settings,
 ) -> TrainResult:
     """Evolve a player for ``env_id`` (any registered Gymnasium id, or ``"module:Id"``).
@@ -471,7 +487,10 @@ def train(
     ``confirmation_episodes``, ``checkpoint_every``, ``keep_checkpoints``). ``out`` is the run
     directory (default ``runs/<env>-<algorithm>-seed<seed>-<time>``). ``selfplay``: for a two-player id, the
     :class:`~ggp_agents.selfplay.SelfPlayConfig` (an instance, a dict of its fields or a
-    .toml/.json path): match length, opponents, hall of fame.
+    .toml/.json path): match length, opponents, hall of fame. ``heldout_env_kwargs``: env arguments
+    overriding ``env_kwargs`` for the champion's held-out episodes, e.g. levels it never trained on
+    (None: the env's unseen levels where it names them, as ``ggp/PlatformerGen-v0`` with
+    ``num_levels`` does, else the training env; see :mod:`~ggp_agents.training.levels`).
     """
     unknown = sorted(set(settings) - {f.name for f in dataclasses.fields(TrainConfig)} - {"algorithm"})
     if unknown:
@@ -480,9 +499,14 @@ def train(
     cfg = TrainConfig.from_dict({**settings, "algorithm": algorithm})
     algo_cfg = algorithm_config(cfg.algorithm, config, pop_size)
     env_kwargs = _as_written(dict(env_kwargs or {}))
+    if heldout_env_kwargs is not None:
+        if not isinstance(heldout_env_kwargs, dict):
+            raise ValueError(f"heldout_env_kwargs must be a dict of env arguments overriding env_kwargs (or None), got {heldout_env_kwargs!r:.80}")
+        heldout_env_kwargs = _as_written(heldout_env_kwargs)
     run_dir = Path(out) if out is not None else default_run_dir(env_id, cfg.algorithm, cfg.seed)
     _refuse_existing(run_dir)
-    run = _Run(RunFiles(run_dir, uuid.uuid4().hex), env_id, env_kwargs, cfg, algo_cfg, progress, _selfplay_config(selfplay))
+    run = _Run(RunFiles(run_dir, uuid.uuid4().hex), env_id, env_kwargs, cfg, algo_cfg, progress, _selfplay_config(selfplay),
+               heldout_env_kwargs)
     with RunLock(run_dir):
         _refuse_existing(run_dir)  # again, under the lock: another train may have started it meanwhile
         run.write_config()
@@ -534,7 +558,8 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> T
         algo_cfg = _from_file(lambda: algorithm_config(cfg.algorithm, meta["algorithm_config"], None), where, "algorithm_config")
         selfplay_cfg = _from_file(lambda: _selfplay_config(meta.get("selfplay_config")), where, "selfplay_config")
         checkpoint = files.latest_checkpoint()
-        run = _Run(files, meta["env_id"], meta["env_kwargs"], cfg, algo_cfg, progress, selfplay_cfg)
+        run = _Run(files, meta["env_id"], meta["env_kwargs"], cfg, algo_cfg, progress, selfplay_cfg,
+                   meta.get("heldout_env_kwargs") or {})  # none recorded: a run from before level sets, held out on its training env
         if "fitness_threshold" not in overrides:
             run.threshold = meta.get("fitness_threshold", run.threshold)
         run.restore(checkpoint)

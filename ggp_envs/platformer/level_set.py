@@ -12,8 +12,8 @@ every other env as before):
   and the difficulty).
 - ``env.seed_level(seed)``: the label of the level ``env.reset(seed=seed)`` plays (an int: a
   shipped level's number or a generated level's index; a str: a level file's path, or
-  ``"text:<hash>"`` for a level text), without playing it. A trainer uses it to give a
-  candidate's K episodes K different levels.
+  ``"text:<hash>"`` for a level text), without playing it (and still after ``close()``). A
+  trainer uses it to give a candidate's K episodes K different levels.
 
 Each reset draws the episode's level index from ``self.np_random`` just after seeding it
 (:func:`draw_index`), so ``seed_level`` and ``reset`` agree by construction; a set of one level
