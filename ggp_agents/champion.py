@@ -98,14 +98,17 @@ class Champion:
     def env_kwargs(self) -> dict:
         return dict(self.data["env_kwargs"])
 
-    def make_env(self, render_mode: str | None = None, check: bool = True):
-        """The env it was trained on, with an adapter; its spaces are checked against the file's."""
-        env = make_env(self.env_id, self.env_kwargs, render_mode=render_mode)
+    def make_env(self, render_mode: str | None = None, check: bool = True, env_kwargs: dict | None = None):
+        """The env it was trained on (or its id with ``env_kwargs`` instead, such as the held-out
+        levels of ``data["levels"]["heldout"]["env_kwargs"]``), with an adapter; its spaces are
+        checked against the file's."""
+        env_kwargs = self.env_kwargs if env_kwargs is None else dict(env_kwargs)
+        env = make_env(self.env_id, env_kwargs, render_mode=render_mode)
         adapter = SpaceAdapter(env.observation_space, env.action_space, self.network.output_activation)
         if check and adapter.signature() != self.data["spaces"]:
             env.close()
             raise ValueError(
-                f"{self.path}: the env {self.env_id} with {self.env_kwargs} now has spaces "
+                f"{self.path}: the env {self.env_id} with {env_kwargs} now has spaces "
                 f"{adapter.signature()}, but the champion was trained on {self.data['spaces']}"
             )
         return env, adapter

@@ -6,7 +6,8 @@ Both go inside the run directory and hold the same things:
   steps, wall time, why the run stopped (with the confirmation figure of a threshold stop), the
   champion's training fitness and validation mean, its held-out mean and spread (standard
   deviation) over N fresh seeds (from ``champion.json``, or measured again on the run's held-out
-  seeds when ``heldout_episodes`` is given), and the threshold: solved only when that held-out
+  seeds when ``heldout_episodes`` is given; on its held-out levels), the levels trained on,
+  validated on and held out (on an env with a level set), and the threshold: solved only when that held-out
   mean reaches it, with a word when it falls short of a threshold the run stopped on;
 - the fitness per generation: best, mean, a mean ± std band, and the best so far (log.jsonl);
 - for NEAT, the species over time (a stacked plot of species sizes when the log has
@@ -38,11 +39,12 @@ import numpy as np
 
 from ggp_agents.champion import Champion, load_champion
 from ggp_agents.config import atomic_write_text, read_json_object
+from ggp_agents.envs import level_set
 from ggp_agents.evaluation.serial import evaluate_candidate
 from ggp_agents.reports._format import CSS, column, duration, figure, generation_axis, integer_axis, md_cell, number, save_figure
 from ggp_agents.reports.drawing import draw_network, network_graph
 from ggp_agents.reports.record import record, render_modes
-from ggp_agents.training.seeds import heldout_seeds
+from ggp_agents.training.seeds import SeedStreams
 
 __all__ = ["Run", "load_run", "write_report", "main_report", "add_report_arguments", "run_report"]
 
@@ -120,7 +122,8 @@ def heldout(run: Run, episodes: int | None) -> dict | None:
     """``{"episodes", "mean", "std", "measured"}`` of the champion on fresh seeds, or None.
 
     With ``episodes``, the champion plays the run's first ``episodes`` held-out seeds
-    (:func:`ggp_agents.training.seeds.heldout_seeds`) now; otherwise champion.json's numbers are used.
+    (:func:`ggp_agents.training.seeds.heldout_seeds`, spread over the held-out levels as the trainer
+    does) now, on its held-out levels if it has some; otherwise champion.json's numbers are used.
     """
     if run.champion is None:
         return None
@@ -130,10 +133,13 @@ def heldout(run: Run, episodes: int | None) -> dict | None:
         return {"episodes": n, "mean": saved.get("mean"), "std": saved.get("std"), "measured": False} if n else None
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"invalid heldout_episodes={episodes!r}: expected an integer >= 1 (or None for champion.json's numbers)")
-    env, adapter = run.champion.make_env()
+    levels = run.champion.data.get("levels") or {}
+    env, adapter = run.champion.make_env(env_kwargs=(levels.get("heldout") or {}).get("env_kwargs"))  # the held-out levels, if any
     try:
         key = saved.get("fitness_key", run.config["train"].get("fitness_key"))
-        f = [evaluate_candidate(env, adapter, run.champion.network, [s], key)[0] for s in heldout_seeds(int(run.config["train"]["seed"]), episodes)]
+        spread = level_set(env) if run.config["train"].get("cover_levels") else None  # the trainer's held-out seeds
+        seeds = SeedStreams(int(run.config["train"]["seed"]), heldout_levels=spread).heldout(episodes)
+        f = [evaluate_candidate(env, adapter, run.champion.network, [s], key)[0] for s in seeds]
     finally:
         env.close()
     return {"episodes": episodes, "mean": float(np.mean(f)), "std": float(np.std(f)), "measured": True}
@@ -167,6 +173,35 @@ def _verdict(threshold: float, held: dict | None, summary: dict) -> str:
     return text
 
 
+def _played(labels: list) -> str:
+    """The levels some episodes played, each once in order of first play, with how many episodes played it."""
+    counts: dict = {}
+    for label in labels:
+        counts[label] = counts.get(label, 0) + 1
+    shown = [f"{k} (x{n})" if n > 1 else str(k) for k, n in list(counts.items())[:12]]
+    return ", ".join(shown) + (f", ... ({len(counts)} levels)" if len(counts) > 12 else "")
+
+
+def level_rows(levels: dict | None) -> list[tuple[str, str]]:
+    """The rows on a run's level sets (config.json's ``levels``; none for a run on an env without one,
+    or from before level sets): the levels trained on, validated on and held out."""
+    if not levels:
+        return []
+    training, heldout = levels.get("training") or {}, levels.get("heldout") or {}
+    rows = [("Training levels", training.get("summary", "?"))]
+    if levels.get("validation"):
+        rows.append(("Validation levels", f"{_played(levels['validation'])} (training levels the champion was chosen on)"))
+    held = heldout.get("summary", "?")
+    if levels.get("heldout_on_training_levels"):
+        held += " (the training levels: no held-out levels given)"
+    elif heldout.get("env_kwargs") is not None:
+        held += f" (env arguments {json.dumps(heldout['env_kwargs'], sort_keys=True)})"
+    if levels.get("heldout_played"):
+        held += f"; played: {_played(levels['heldout_played'])}"
+    rows.append(("Held-out levels", held))
+    return rows
+
+
 def summary_rows(run: Run, held: dict | None) -> list[tuple[str, str]]:
     """The summary table as (label, value) pairs."""
     train, last = run.config["train"], run.log[-1]
@@ -194,6 +229,7 @@ def summary_rows(run: Run, held: dict | None) -> list[tuple[str, str]]:
         ("Stopped by", _stopped_by(s, train)),
         ("Best training fitness", number(best)),
     ]
+    rows += level_rows(run.config.get("levels"))
     validation = s.get("champion_validation", last.get("champion_validation"))
     if validation is not None:
         rows.append(("Champion validation", f"{number(validation)} (mean over {number(train.get('validation_episodes'))} validation seeds, "

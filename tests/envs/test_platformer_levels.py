@@ -240,3 +240,60 @@ def test_the_heuristic_reaches_some_easy_flags():
                 break
         flags += info["flag"]
     assert flags >= 1
+
+
+# ------------------------------------------------------------------------------ level sets
+def _trajectory(env, seed, steps=60):
+    obs, info = env.reset(seed=seed)
+    out = [obs.tolist(), info]
+    for t in range(steps):
+        obs, reward, terminated, truncated, info = env.step((1, 4, 2)[t % 3])
+        out.append((obs.tolist(), reward, terminated, truncated, info))
+    return out
+
+
+@pytest.mark.parametrize("env_id, kwargs", [("ggp/Platformer-v0", {"level": [1, 2, 3]}), ("ggp/PlatformerGen-v0", {"num_levels": 5}),
+                                            ("ggp/PlatformerGen-v0", {"start_level": 7})])
+def test_seed_level_names_the_level_each_reset_plays(env_id, kwargs):
+    env = gym.make(env_id, **kwargs).unwrapped
+    played = {env.seed_level(s) for s in range(30)}
+    for s in range(30):
+        assert env.reset(seed=s)[1]["level"] == env.seed_level(s)
+    if "level" in kwargs:
+        assert played == {1, 2, 3}
+    description = env.level_set()
+    assert json.loads(json.dumps(description)) == description and description["summary"]
+
+
+def test_a_list_of_one_level_plays_exactly_as_that_level_and_a_list_switches_levels_by_seed(tmp_path):
+    path = tmp_path / "lv.txt"
+    path.write_text(level_text(flat_grid()), encoding="utf-8")
+    for level in (2, str(path)):
+        assert _trajectory(PlatformerEnv(level=[level]), 5) == _trajectory(PlatformerEnv(level=level), 5)
+    mixed = PlatformerEnv(level=[1, str(path)])
+    by_seed = {s: mixed.seed_level(s) for s in range(12)}
+    assert set(by_seed.values()) == {1, str(path)}
+    for s, label in by_seed.items():  # each reset rebuilds the level the seed names, whatever was played before
+        assert mixed.reset(seed=s)[1]["level"] == (1 if label == 1 else 0) and mixed.level is mixed.levels[mixed.level_labels.index(label)]
+    record = mixed.level_set()
+    assert [lv["level"] for lv in record["levels"]] == [1, str(path)] and record["count"] == 2 and record["unseen_kwargs"] is None
+
+
+def test_a_fixed_set_of_generated_levels_names_the_unseen_ones():
+    env = gym.make("ggp/PlatformerGen-v0", num_levels=10, start_level=5, difficulty="medium").unwrapped
+    record = env.level_set()
+    assert record["summary"] == "generated levels 5-14 (medium)" and record["unseen_kwargs"] == {"start_level": 15, "num_levels": 0}
+    assert gym.make("ggp/PlatformerGen-v0").unwrapped.level_set()["unseen_kwargs"] is None  # unlimited: every level is new
+    custom = gym.make("ggp/PlatformerGen-v0", num_levels=1, difficulty={"pit_width": [2, 3]}).unwrapped.level_set()
+    assert custom["summary"] == "generated level 0 (custom difficulty)" and custom["difficulty_fields"]["pit_width"] == [2, 3]
+
+
+@pytest.mark.parametrize("bad, message", [
+    ([], r"invalid level=\[\]: expected a non-empty list of levels"),
+    ([1, 1], r"level 1 is given twice \(items 0 and 1\)"),
+    ([1, [2]], "item 1 is a list"),
+    ([2, 4], "item 1: invalid level=4: expected one of 1, 2, 3"),
+])
+def test_a_bad_list_of_levels_is_an_error_naming_the_item(bad, message):
+    with pytest.raises(ValueError, match=message):
+        gym.make("ggp/Platformer-v0", level=bad)
