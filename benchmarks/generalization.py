@@ -8,8 +8,9 @@ For each N of ``--levels`` one NEAT run with the **default configuration** (defa
 ``NEATConfig`` and ``TrainConfig``: 3 episodes per candidate, fitness = the episode return, the
 ``auto`` backend, which is serial here: the platformer has no vector form), in the Procgen manner:
 ``train("ggp/PlatformerGen-v0", "neat", env_kwargs={"num_levels": N, "start_level": 0,
-"difficulty": D}, seed=s, time_limit=...)``. Each reset of a candidate's episode draws one of
-the training levels 0 .. N-1 from the episode's seed. The run trains for its whole budget
+"difficulty": D}, seed=s, time_limit=...)``. A candidate's K episodes play K distinct training
+levels of 0 .. N-1 (the trainer's ``cover_levels``: it picks the episode seeds so; each seed
+decides its level as ``reset`` always did), and so do the validation episodes. The run trains for its whole budget
 (``--minutes`` of the trainer's own clock, checked between generations, so a run ends up to one
 generation late): the fitness threshold is set to infinity, as in ``benchmarks/solve.py``, so
 that every N gets the same time. Only the stop settings are set (and ``heldout_episodes=0``: this
@@ -36,8 +37,9 @@ enemy, a pit, spikes, or the time limit) says what the champion has not learned.
 figures: generations, evaluations, the trainer's seconds and the wall time of the ``train`` call,
 env steps per second of training (the env and the network together, the validation episodes
 included); "levels played" counts the distinct training levels the generations' episodes and
-the validation episodes (the champion is chosen on them) actually drew: with few generations and
-a large N many of the N levels are never played, and are unseen in all but name.
+the validation episodes (the champion is chosen on them) actually played, as the run recorded
+them (each ``log.jsonl`` row's ``levels`` and ``config.json``'s ``levels.validation``): with few
+generations and a large N many of the N levels are never played, and are unseen in all but name.
 
 Everything is deterministic for a seed except where the time limit cuts a run (the number of
 generations depends on the machine's speed); ``--reuse --out DIR`` plays the champions of the
@@ -71,7 +73,7 @@ from ggp_agents.champion import Champion, load_champion  # noqa: E402
 from ggp_agents.envs import make_env  # noqa: E402
 from ggp_agents.reports.report import load_run  # noqa: E402
 from ggp_agents.spaces import SpaceAdapter  # noqa: E402
-from ggp_agents.training import TrainConfig, TrainResult, generation_seeds, heldout_seeds, train, validation_seeds  # noqa: E402
+from ggp_agents.training import TrainConfig, TrainResult, heldout_seeds, train  # noqa: E402
 from ggp_envs.platformer.generated import PlatformerGenEnv  # noqa: E402
 from ggp_envs.platformer.level import TILE  # noqa: E402
 
@@ -153,15 +155,11 @@ def pinned_level_env(k: int, difficulty):
     return make_env(GEN_ID, gen_kwargs(1, k, difficulty))
 
 
-def levels_played(n: int, difficulty, seed: int, generations: int, episodes: int, validation: int) -> set[int]:
-    """The training levels the run played: drawn by the generations' reset seeds (the trainer's
-    ``generation_seeds``) and by the validation seeds the champion was chosen on."""
-    env = make_env(GEN_ID, gen_kwargs(n, 0, difficulty))
-    try:
-        seeds = {s for g in range(generations) for s in generation_seeds(seed, g, episodes)} | set(validation_seeds(seed, validation))
-        return {int(env.reset(seed=s)[1]["level"]) for s in sorted(seeds)}
-    finally:
-        env.close()
+def levels_played(run_dir: Path) -> set[int]:
+    """The training levels the run played, as it recorded them: its generations' episodes (each log
+    row's ``levels``) and the validation episodes the champion was chosen on."""
+    run = load_run(run_dir)
+    return {int(k) for row in run.log for k in row.get("levels", ())} | {int(k) for k in (run.config.get("levels") or {}).get("validation", ())}
 
 
 # ------------------------------------------------------------------------------ playing
@@ -251,8 +249,7 @@ def run_one(n: int, args, out: Path) -> Row:
           f"champion fitness {training.fitness:.4g}", file=sys.stderr, flush=True)
     t = time.perf_counter()
     champion = load_champion(run_dir)
-    cfg = load_run(run_dir).config["train"]  # the episodes per candidate and validation episodes the run used
-    played = levels_played(n, args.difficulty, args.seed, training.generations, cfg["episodes"], cfg["validation_episodes"])
+    played = levels_played(run_dir)
     seeds = heldout_seeds(args.seed, args.episodes)
     row = Row(n, training, len(played),
               train=play_generated(champion, training_levels(n, args.max_train_levels), args.difficulty, seeds),

@@ -160,8 +160,10 @@ class PlatformerEnv(GameEnv):
       stepping stones, more enemies) or 3 (running jumps, spikes, crowds); the path of a level
       file (str or path-like; a relative path is read from the working directory when the env
       is made); a level text (a str with at least one newline); or a
-      :class:`~ggp_envs.platformer.level.Level`. Anything else, a missing file or a bad level
-      text is a ValueError naming the line (and file) at fault. The training files
+      :class:`~ggp_envs.platformer.level.Level`; or a non-empty list of these, each once, of
+      which each reset draws one from ``self.np_random`` (a list of one level draws nothing and
+      plays as that level). Anything else, a missing file or a bad level text is a ValueError
+      naming the line (and file, and list item) at fault. The training files
       (``config.json``, ``champion.json``) store the argument as given: a number or a path as
       it is, a text as a string. A ``Level`` is not JSON: to train on one, pass
       ``level=lv.to_text()``.
@@ -190,7 +192,9 @@ class PlatformerEnv(GameEnv):
     2 squashed, 3 gone; :meth:`place_enemies` replaces them), ``steps`` (steps taken this
     episode; the time limit counts them), ``space``, ``player_body`` and ``player_shape`` (the
     pymunk objects), :meth:`observation` and :meth:`current_info` (what ``step`` would return
-    now).
+    now); ``levels``, ``level_labels`` and ``level_index`` (the list of levels, how records name
+    them, and the one this episode plays); :meth:`level_set` and :meth:`seed_level` describe the
+    level set and which level a reset seed plays (:mod:`ggp_envs.platformer.level_set`).
 
     ## Keyboard
 
@@ -199,7 +203,8 @@ class PlatformerEnv(GameEnv):
 
     ## Version History
 
-    - v0: first version.
+    - v0: first version (lists of levels were added later without a new version: every
+      argument v0 took before plays as it did).
 
     ## Example
 

@@ -95,6 +95,8 @@ class PlatformerGenEnv(PlatformerEnv):
 
     As ``ggp/Platformer-v0``'s; ``level`` is the episode's
     :class:`~ggp_envs.platformer.level.Level` and ``level_index`` its index.
+    :meth:`level_set` describes the set (indices, difficulty, and the unseen levels from
+    ``start_level + num_levels`` on) and :meth:`seed_level` names the index a reset seed plays.
 
     ## Version History
 
