@@ -120,12 +120,13 @@ def _flatten(data: dict, prefix: str = "") -> dict:
 
 
 def experiment(run: Run) -> dict:
-    """What a run's group is made of: env, env arguments, algorithm, its config, the training settings
-    apart from :data:`NOT_THE_EXPERIMENT`, the self-play config, the fitness threshold."""
+    """What a run's group is made of: env, env arguments (and the held-out ones, if any), algorithm,
+    its config, the training settings apart from :data:`NOT_THE_EXPERIMENT`, the self-play config,
+    the fitness threshold."""
     c = run.config
     train = {k: v for k, v in c["train"].items() if k not in NOT_THE_EXPERIMENT}
-    return {"env_id": c["env_id"], "env_kwargs": c["env_kwargs"], "train": train, "algorithm_config": c["algorithm_config"],
-            "selfplay_config": c.get("selfplay_config"), "fitness_threshold": c.get("fitness_threshold")}
+    return {"env_id": c["env_id"], "env_kwargs": c["env_kwargs"], "heldout_env_kwargs": c.get("heldout_env_kwargs") or {}, "train": train,
+            "algorithm_config": c["algorithm_config"], "selfplay_config": c.get("selfplay_config"), "fitness_threshold": c.get("fitness_threshold")}
 
 
 def group_runs(entries: list[Entry]) -> list[Group]:
@@ -157,7 +158,8 @@ def differences(group: Group, others: list[Group]) -> str:
 
     def name(key: str) -> str:
         section, _, field = key.partition(".")
-        return {"train": field, "algorithm_config": field, "env_kwargs": f"env.{field}"}.get(section, key)
+        names = {"train": field, "algorithm_config": field, "env_kwargs": f"env.{field}", "heldout_env_kwargs": f"heldout env.{field}"}
+        return names.get(section, key)
 
     return ", ".join(f"{name(k)}={json.dumps(group.settings[k])}" for k in sorted(keys)) or "-"
 

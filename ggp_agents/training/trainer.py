@@ -11,7 +11,9 @@ validation seeds) and the confirmation of the fitness threshold on fresh seeds b
 stops on it: :mod:`~ggp_agents.training.champion_policy`; the run directory's files:
 :mod:`~ggp_agents.training.files`. At the end the champion is evaluated on held-out seeds and
 written to ``champion.json`` (:mod:`ggp_agents.champion`), the result to ``summary.json``; the
-run is *solved* only if the held-out mean reaches the threshold, whatever stopped it.
+run is *solved* only if the held-out mean reaches the threshold, whatever stopped it. On an env
+that plays a set of levels, the held-out episodes play the held-out levels and the files record
+both sets (:mod:`~ggp_agents.training.levels`).
 
 A backend may keep state of its own, such as self-play's hall of fame: the loop calls its
 ``after_generation(strategy, result)`` (whose dict joins the log row), saves its
@@ -484,7 +486,7 @@ def train(
     ``gym.make``; ``settings`` are :class:`TrainConfig` fields (``generations``, ``episodes``,
     ``seed``, ``fitness_threshold``, ``fitness_key``, ``time_limit``, ``backend``, ``workers``,
     ``address``, ``heldout_episodes``, ``validation_episodes``, ``validation_top``,
-    ``confirmation_episodes``, ``checkpoint_every``, ``keep_checkpoints``). ``out`` is the run
+    ``confirmation_episodes``, ``cover_levels``, ``checkpoint_every``, ``keep_checkpoints``). ``out`` is the run
     directory (default ``runs/<env>-<algorithm>-seed<seed>-<time>``). ``selfplay``: for a two-player id, the
     :class:`~ggp_agents.selfplay.SelfPlayConfig` (an instance, a dict of its fields or a
     .toml/.json path): match length, opponents, hall of fame. ``heldout_env_kwargs``: env arguments

@@ -120,7 +120,7 @@ class PlatformerGenEnv(PlatformerEnv):
         self.level_index = self.start_level
         super().__init__(level=generate(self.level_index, self.difficulty), render_mode=render_mode)
 
-    def _draw(self, rng) -> int:
+    def _level_of(self, rng) -> int:
         """An episode's level index, drawn from ``rng`` (the env's ``np_random`` just after seeding)."""
         return self.start_level + int(rng.integers(self.num_levels or MAX_LEVEL_INDEX))
 
@@ -135,11 +135,11 @@ class PlatformerGenEnv(PlatformerEnv):
 
     def seed_level(self, seed: int) -> int:
         """The index of the level ``reset(seed=seed)`` plays."""
-        return self._draw(seed_rng(seed))
+        return self._level_of(seed_rng(seed))
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         GameEnv.reset(self, seed=seed, options=options)
-        self.level_index = self._draw(self.np_random)
+        self.level_index = self._level_of(self.np_random)
         self.set_level(generate(self.level_index, self.difficulty))  # a new pymunk space, every episode
         self._reset_state(self.np_random)
         if self.render_mode == "human":
