@@ -324,9 +324,9 @@ def _level_rows(levels: dict | None) -> list[tuple[str, str]]:
     """The summary's rows on a level set: the levels trained on and the ones held out."""
     if not levels:
         return []
-    training, heldout = levels.get("training") or {}, levels.get("heldout") or {}
-    held = heldout.get("summary", "?") + (" (the training levels: no held-out levels given)" if levels.get("heldout_on_training_levels") else "")
-    return [("training levels", training.get("summary", "?")), ("held-out levels", held)]
+    from ggp_agents.training.levels import heldout_summary
+
+    return [("training levels", (levels.get("training") or {}).get("summary", "?")), ("held-out levels", heldout_summary(levels))]
 
 
 def _print_summary(result, wall: float) -> None:

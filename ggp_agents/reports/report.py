@@ -44,6 +44,7 @@ from ggp_agents.evaluation.serial import evaluate_candidate
 from ggp_agents.reports._format import CSS, column, duration, figure, generation_axis, integer_axis, md_cell, number, save_figure
 from ggp_agents.reports.drawing import draw_network, network_graph
 from ggp_agents.reports.record import record, render_modes
+from ggp_agents.training.levels import heldout_summary
 from ggp_agents.training.seeds import SeedStreams
 
 __all__ = ["Run", "load_run", "write_report", "main_report", "add_report_arguments", "run_report"]
@@ -191,10 +192,8 @@ def level_rows(levels: dict | None) -> list[tuple[str, str]]:
     rows = [("Training levels", training.get("summary", "?"))]
     if levels.get("validation"):
         rows.append(("Validation levels", f"{_played(levels['validation'])} (training levels the champion was chosen on)"))
-    held = heldout.get("summary", "?")
-    if levels.get("heldout_on_training_levels"):
-        held += " (the training levels: no held-out levels given)"
-    elif heldout.get("env_kwargs") is not None:
+    held = heldout_summary(levels)
+    if not levels.get("heldout_on_training_levels") and heldout.get("env_kwargs") is not None:
         held += f" (env arguments {json.dumps(heldout['env_kwargs'], sort_keys=True)})"
     if levels.get("heldout_played"):
         held += f"; played: {_played(levels['heldout_played'])}"

@@ -24,7 +24,7 @@ import json
 from ggp_agents.envs import LevelSet, level_set, resolve
 from ggp_agents.training.seeds import SeedStreams
 
-__all__ = ["RunLevels"]
+__all__ = ["RunLevels", "heldout_summary"]
 
 
 def _read_levels(task, where: str) -> LevelSet | None:
@@ -97,3 +97,13 @@ class RunLevels:
             "heldout_on_training_levels": not self.heldout_env_kwargs,
         }
 
+
+
+def heldout_summary(record: dict) -> str:
+    """One line on a record's held-out levels (:meth:`RunLevels.record`), for summaries and reports."""
+    text = (record.get("heldout") or {}).get("summary", "?")
+    if record.get("heldout_on_training_levels"):
+        unlimited = (record.get("training") or {}).get("count", 0) is None
+        text += (" (the training env; its levels are unlimited, so nearly every held-out episode plays a level never trained on)"
+                 if unlimited else " (the training levels: no held-out levels given)")
+    return text

@@ -63,9 +63,9 @@ def test_without_a_level_set_or_with_one_level_or_unlimited_ones_the_streams_are
 # ------------------------------------------------------------------------ the record
 @pytest.fixture(scope="module")
 def generated_run(tmp_path_factory):
-    """4 generated training levels, held out on the unseen ones (the env's default), seed 1."""
+    """4 generated training levels, held out on the unseen ones (the env's default), seed 1, the batched backend."""
     run_dir = tmp_path_factory.mktemp("levels") / "run"
-    train(GEN, "neat", seed=1, env_kwargs={"num_levels": 4}, out=run_dir, **TINY)
+    train(GEN, "neat", seed=1, env_kwargs={"num_levels": 4}, out=run_dir, backend="batched", **TINY)
     return run_dir
 
 
@@ -130,7 +130,7 @@ def test_an_env_without_a_level_set_records_none_and_trains_as_before(tmp_path):
 # ------------------------------------------------------------------------ exactness
 def test_a_level_set_run_is_the_same_on_every_backend(generated_run, tmp_path):
     reference = figures(generated_run)
-    for backend in ("batched", "process"):
+    for backend in ("serial", "process"):
         run_dir = tmp_path / backend
         train(GEN, "neat", seed=1, env_kwargs={"num_levels": 4}, out=run_dir, backend=backend, workers=2, **TINY)
         assert figures(run_dir) == reference, backend
@@ -155,6 +155,11 @@ def test_a_run_from_before_level_sets_resumes_on_the_plain_seeds_and_its_trainin
         del config[key]
     del config["train"]["cover_levels"]
     (run_dir / "config.json").write_text(json.dumps(config))
+    champion = json.loads((run_dir / "champion.json").read_text())
+    del champion["levels"]
+    (run_dir / "champion.json").write_text(json.dumps(champion))
+    assert load_champion(run_dir).data.get("levels") is None  # old files load, and report without level rows
+    assert not [label for label, _ in summary_rows(load_run(run_dir), None) if "levels" in label]
     result = resume(run_dir, generations=2)
     env = make_env(GEN, {"num_levels": 4})
     assert read_log(run_dir)[-1]["levels"] == [env.unwrapped.seed_level(s) for s in generation_seeds(2, 1, 2)]
