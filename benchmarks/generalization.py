@@ -376,7 +376,7 @@ def main(argv=None) -> int:
     changed = [f"{k} {v}" for k, v in (("episodes per candidate", args.episodes_per_candidate), ("pop_size", args.pop_size),
                                         ("generations", args.generations)) if v is not None]
     print(f"NEAT, default NEATConfig and TrainConfig{' except ' + ', '.join(changed) if changed else ''} "
-          f"({episodes_of(args)} episodes per candidate, each on a level drawn from the N); {args.minutes:g} min of training per N, "
+          f"({episodes_of(args)} episodes per candidate, on as many distinct levels of the N); {args.minutes:g} min of training per N, "
           f"seed {args.seed}, difficulty {json.dumps(args.difficulty)}. Champion tested greedily, {args.episodes} episode(s) "
           f"per level from the held-out seeds: on the training levels (at most {args.max_train_levels}), on {args.unseen} unseen "
           f"levels ({UNSEEN_START:,} on) and on {HANDMADE_ID} levels 1-3. Flag = share of episodes ending at the flag; "
