@@ -216,6 +216,8 @@ def summary_rows(run: Run, held: dict | None) -> list[tuple[str, str]]:
     rows = [
         ("Environment", run.config["env_id"]),
         ("Env arguments", json.dumps(run.config["env_kwargs"], sort_keys=True) if run.config["env_kwargs"] else "(defaults)"),
+        *([("Held-out env arguments", json.dumps(run.config["heldout_env_kwargs"], sort_keys=True) + " (overriding them for the held-out episodes)")]
+          if run.config.get("heldout_env_kwargs") else []),
         ("Algorithm", run.algorithm.upper()),
         ("Population", number(run.config["algorithm_config"].get("pop_size"))),
         ("Episodes per candidate", number(train.get("episodes"))),

@@ -98,7 +98,6 @@ class RunLevels:
         }
 
 
-
 def heldout_summary(record: dict) -> str:
     """One line on a record's held-out levels (:meth:`RunLevels.record`), for summaries and reports."""
     text = (record.get("heldout") or {}).get("summary", "?")

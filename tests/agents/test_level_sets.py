@@ -127,6 +127,15 @@ def test_an_env_without_a_level_set_records_none_and_trains_as_before(tmp_path):
     assert json.loads((tmp_path / "run" / "config.json").read_text())["heldout_env_kwargs"] == {}
 
 
+def test_any_env_can_hold_out_on_other_arguments(tmp_path):
+    """Held-out arguments are not only levels: CartPole trained on 50-step episodes, judged on 20-step ones."""
+    result = train("CartPole-v1", "neat", seed=0, out=tmp_path / "run", env_kwargs={"max_episode_steps": 50},
+                   heldout_env_kwargs={"max_episode_steps": 20}, **TINY)
+    assert result.levels is None and 0 < result.heldout_mean <= 20 < result.fitness
+    rows = dict(summary_rows(load_run(tmp_path / "run"), None))
+    assert rows["Held-out env arguments"].startswith('{"max_episode_steps": 20}')
+
+
 # ------------------------------------------------------------------------ exactness
 def test_a_level_set_run_is_the_same_on_every_backend(generated_run, tmp_path):
     reference = figures(generated_run)
