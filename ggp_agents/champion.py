@@ -12,10 +12,12 @@ Schema (``format_version`` 3)::
       "genome": <the algorithm's candidate as data>,
       "fitness": <training fitness>, "heldout": {"episodes", "mean", "std", "fitness_key"},
       "seed": <run seed>, "generation": <generations trained>,
-      "max_episode_steps": <the step cap training applied to an env with no limit of its own, or null>
+      "max_episode_steps": <the step cap training applied to an env with no limit of its own, or null>,
+      "levels": {"training", "validation", "heldout", ...} | null   # the run's level sets (ggp_agents.training.levels)
     }
 
-Version 3 added the run's identity and strict JSON (a non-finite figure, such as the held-out
+``max_episode_steps`` and ``levels`` were added to version 3 without a new version (a file without ``levels`` is a run on an env
+without a level set, or from before level sets). Version 3 added the run's identity and strict JSON (a non-finite figure, such as the held-out
 mean of a run without held-out episodes, is the string ``"NaN"``; see
 :func:`ggp_agents.config.strict_dumps`); version 2 recurrent networks (the network's
 ``"recurrent"`` weights); version 1 files, which hold only feed-forward networks, load and play as
@@ -53,12 +55,13 @@ _REQUIRED = ("algorithm", "env_id", "env_kwargs", "spaces", "network", "fitness"
 _TYPES = {"algorithm": (str, "a string"), "env_id": (str, "a string"), "env_kwargs": (dict, "an object"), "spaces": (dict, "an object"),
           "network": (dict, "an object"), "fitness": ((int, float), "a number"), "seed": (int, "an integer"),
           "heldout": ((dict, type(None)), "an object or null"), "generation": ((int, type(None)), "an integer or null"),
-          "max_episode_steps": ((int, type(None)), "an integer or null")}
+          "max_episode_steps": ((int, type(None)), "an integer or null"),
+          "levels": ((dict, type(None)), "an object or null")}
 
 
 def save_champion(
     path, *, algorithm, env_id, env_kwargs, adapter: SpaceAdapter, network: Network, genome, fitness, heldout, seed, generation,
-    run_id: str | None = None, config_hash: str | None = None, max_episode_steps: int | None = None,
+    run_id: str | None = None, config_hash: str | None = None, max_episode_steps: int | None = None, levels: dict | None = None,
 ) -> None:
     data = {
         "format": FORMAT,
@@ -77,6 +80,7 @@ def save_champion(
         "seed": seed,
         "generation": generation,
         "max_episode_steps": max_episode_steps,
+        "levels": levels,
     }
     atomic_write_text(path, strict_dumps(data) + "\n")
 
@@ -97,14 +101,17 @@ class Champion:
     def env_kwargs(self) -> dict:
         return dict(self.data["env_kwargs"])
 
-    def make_env(self, render_mode: str | None = None, check: bool = True):
-        """The env it was trained on, with an adapter; its spaces are checked against the file's."""
-        env = make_env(resolve(self.env_id, self.env_kwargs, self.data.get("max_episode_steps")), render_mode=render_mode)
+    def make_env(self, render_mode: str | None = None, check: bool = True, env_kwargs: dict | None = None):
+        """The env it was trained on (or its id with ``env_kwargs`` instead, such as the held-out
+        levels of ``data["levels"]["heldout"]["env_kwargs"]``), with an adapter; its spaces are
+        checked against the file's."""
+        env_kwargs = self.env_kwargs if env_kwargs is None else dict(env_kwargs)
+        env = make_env(resolve(self.env_id, env_kwargs, self.data.get("max_episode_steps")), render_mode=render_mode)
         adapter = SpaceAdapter(env.observation_space, env.action_space, self.network.output_activation)
         if check and adapter.signature() != self.data["spaces"]:
             env.close()
             raise ValueError(
-                f"{self.path}: the env {self.env_id} with {self.env_kwargs} now has spaces "
+                f"{self.path}: the env {self.env_id} with {env_kwargs} now has spaces "
                 f"{adapter.signature()}, but the champion was trained on {self.data['spaces']}"
             )
         return env, adapter

@@ -23,7 +23,8 @@ from .._base import GameEnv
 from ..canvas import load_pygame
 from ..keys import key_bindings
 from . import chipmunk
-from .level import ROWS, TILE, Level, resolve_level
+from .level import ROWS, TILE, Level
+from .level_set import describe_levels, draw_index, resolve_levels, seed_rng
 from .observation import (
     DEADLY,
     ENEMY_VIEW_X,
@@ -159,8 +160,10 @@ class PlatformerEnv(GameEnv):
       stepping stones, more enemies) or 3 (running jumps, spikes, crowds); the path of a level
       file (str or path-like; a relative path is read from the working directory when the env
       is made); a level text (a str with at least one newline); or a
-      :class:`~ggp_envs.platformer.level.Level`. Anything else, a missing file or a bad level
-      text is a ValueError naming the line (and file) at fault. The training files
+      :class:`~ggp_envs.platformer.level.Level`; or a non-empty list of these, each once, of
+      which each reset draws one from ``self.np_random`` (a list of one level draws nothing and
+      plays as that level). Anything else, a missing file or a bad level text is a ValueError
+      naming the line (and file, and list item) at fault. The training files
       (``config.json``, ``champion.json``) store the argument as given: a number or a path as
       it is, a text as a string. A ``Level`` is not JSON: to train on one, pass
       ``level=lv.to_text()``.
@@ -189,7 +192,9 @@ class PlatformerEnv(GameEnv):
     2 squashed, 3 gone; :meth:`place_enemies` replaces them), ``steps`` (steps taken this
     episode; the time limit counts them), ``space``, ``player_body`` and ``player_shape`` (the
     pymunk objects), :meth:`observation` and :meth:`current_info` (what ``step`` would return
-    now).
+    now); ``levels``, ``level_labels`` and ``level_index`` (the list of levels, how records name
+    them, and the one this episode plays); :meth:`level_set` and :meth:`seed_level` describe the
+    level set and which level a reset seed plays (:mod:`ggp_envs.platformer.level_set`).
 
     ## Keyboard
 
@@ -198,7 +203,8 @@ class PlatformerEnv(GameEnv):
 
     ## Version History
 
-    - v0: first version.
+    - v0: first version (lists of levels were added later without a new version: every
+      argument v0 took before plays as it did).
 
     ## Example
 
@@ -227,14 +233,25 @@ class PlatformerEnv(GameEnv):
             (5, jump), (5, jump, run), (6, ["LEFT"]), (6, ["LEFT"], jump), (6, ["LEFT"], run), (6, ["LEFT"], run, jump),
         )
 
-    def __init__(self, level: int | str | os.PathLike | Level = 1, render_mode: str | None = None):
+    def __init__(self, level: int | str | os.PathLike | Level | list = 1, render_mode: str | None = None):
         super().__init__(render_mode)
         self.action_space = spaces.Discrete(len(ACTIONS))
         low = np.array([-1, -1, 0, 0, 0] + [-1] * N_TILES + [-1, -1, 0] * 2, dtype=np.float32)
         high = np.ones(len(OBS_NAMES), dtype=np.float32)
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
-        self.set_level(resolve_level(level))
+        self.levels, self.level_labels = resolve_levels(level)
+        self.level_index = 0  # the episode's level: self.levels[self.level_index]
+        self.set_level(self.levels[0])
         self._reset_state()
+
+    # ------------------------------------------------------------------------------ level set
+    def level_set(self) -> dict:
+        """The levels this env's episodes play, as JSON data (:mod:`ggp_envs.platformer.level_set`)."""
+        return describe_levels(self.levels, self.level_labels)
+
+    def seed_level(self, seed: int):
+        """The label of the level ``reset(seed=seed)`` plays: a shipped level's number, a file's path or ``text:<hash>``."""
+        return self.level_labels[draw_index(seed_rng(seed), len(self.levels))]
 
     # -------------------------------------------------------------------------------- building
     def set_level(self, level: Level) -> None:
@@ -337,7 +354,10 @@ class PlatformerEnv(GameEnv):
     # ------------------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed, options=options)
-        if self.steps:  # Chipmunk keeps some history in a space: start each episode from a new one
+        if len(self.levels) > 1 and self.levels[index := draw_index(self.np_random, len(self.levels))] is not self.level:
+            self.level_index = index  # the episode's level, drawn from the seed (nothing is drawn for one level)
+            self.set_level(self.levels[index])  # with a new pymunk space
+        elif self.steps:  # Chipmunk keeps some history in a space: start each episode from a new one
             self._build_space()
         self._reset_state(self.np_random)
         if self.render_mode == "human":
