@@ -388,8 +388,7 @@ def _play_episodes(args, render_mode: str | None, champion=None) -> tuple[list[f
     The fitness of an episode is :func:`ggp_agents.evaluation.serial.run_episode`'s, with the
     champion's training ``fitness_key``: the same figure training and ``Champion.evaluate`` use.
     """
-    from ggp_agents.evaluation.core import EvaluationError, FitnessKeyError
-    from ggp_agents.evaluation.serial import run_episode
+    from ggp_agents.evaluation.serial import RetryingEnv, run_episode
 
     if args.episodes < 1:
         raise UsageError(f"argument --episodes: expected at least 1, got {args.episodes}")
@@ -401,31 +400,28 @@ def _play_episodes(args, render_mode: str | None, champion=None) -> tuple[list[f
     kwargs = f" {champion.env_kwargs}" if champion.env_kwargs else ""
     print(f"{champion.path}: {d['algorithm']} champion for {champion.env_id}{kwargs}, "
           f"trained {_plural(d.get('generation', '?'), 'generation')}, training fitness {_num(d['fitness'])}")
-    env, adapter = champion.make_env(render_mode=render_mode)
-    env = _EpisodeRecorder(env)
+
+    def make():
+        env, adapter = champion.make_env(render_mode=render_mode)
+        return _EpisodeRecorder(env), adapter
+
+    runner = RetryingEnv(make)  # as training does: an episode that raises is played once more on a fresh env, then reported
     fitnesses, rows = [], []
     try:
         for i in range(args.episodes):
-            seed = args.seed + i
-            try:
-                fitness, steps = run_episode(env, adapter, champion.network, seed, fitness_key)
-            except (FitnessKeyError, KeyboardInterrupt):
-                raise
-            except Exception as first:  # as training does: once more on a fresh env, then report
-                env, adapter = _fresh_env(champion, env, render_mode)
-                try:
-                    fitness, steps = run_episode(env, adapter, champion.network, seed, fitness_key)
-                except Exception as e:
-                    raise EvaluationError(f"episode {i + 1} (seed {seed}) on {champion.env_id} failed twice: {e!r} (first: {first!r})") from e
-                print(f"ggp: warning: episode {i + 1} (seed {seed}) raised {first!r}; played again on a fresh env (1 retry)",
+            seed, retries = args.seed + i, runner.retries
+            fitness, steps = runner.run(f"episode {i + 1} (seed {seed}) on {champion.env_id}", run_episode, champion.network, seed, fitness_key)
+            if runner.retries > retries:
+                print(f"ggp: warning: episode {i + 1} (seed {seed}) raised {runner.last_error!r}; played again on a fresh env (1 retry)",
                       file=sys.stderr)
             fitnesses.append(fitness)
+            env = runner.env
             score = env.last_info.get("score")
             rows.append([str(i + 1), str(seed), _num(fitness), _num(env.episode_return), str(steps), "" if score is None else _num(score)])
             if render_mode is not None:
                 print(f"episode {i + 1} (seed {seed}): fitness {_num(fitness)} in {steps} steps", flush=True)
     finally:
-        env.close()
+        runner.close()
     header = ["episode", "seed", f"fitness ({fitness_key})" if fitness_key else "fitness", "return", "steps", "score"]
     drop = set()
     if not fitness_key:
@@ -434,16 +430,6 @@ def _play_episodes(args, render_mode: str | None, champion=None) -> tuple[list[f
         drop.add(5)  # the env reports no score
     keep = [c for c in range(len(header)) if c not in drop]
     return fitnesses, [[r[c] for c in keep] for r in rows], [header[c] for c in keep]
-
-
-def _fresh_env(champion, env, render_mode):
-    """A new env and adapter for ``champion`` after ``env`` failed (closed if it can be)."""
-    try:
-        env.close()
-    except Exception:  # a broken env may not close; the error to report is the first one
-        pass
-    env, adapter = champion.make_env(render_mode=render_mode)
-    return _EpisodeRecorder(env), adapter
 
 
 def _print_mean(fitnesses: list[float], seed: int) -> None:

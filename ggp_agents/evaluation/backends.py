@@ -8,6 +8,8 @@ A backend evaluates a generation (:class:`Backend`):
   network on the ``seeds``, bit for bit, whichever backend and however many workers;
 - a candidate whose evaluation raises is tried once more on a freshly made env, then reported
   as :class:`~ggp_agents.evaluation.core.EvaluationError` naming the env id and the candidate;
+- ``retries``: how many evaluations it tried again since it was made (a failure met and
+  retried counts one, on every backend: the trainer logs each generation's count);
 - ``close()``: release envs and workers; calling it again does nothing.
 
 A backend may keep state of its own (self-play's hall of fame): then it also has
@@ -56,6 +58,7 @@ class Backend(Protocol):
     """What every backend offers (see the module docstring)."""
 
     name: str
+    retries: int
 
     def evaluate(self, networks: list[Network], seeds: list[int]) -> EvalResult: ...
 

@@ -90,7 +90,8 @@ class BatchedBackend:
     ``workers`` is accepted for the common backend signature and ignored: the batched backend
     runs in one process. ``tail`` is the number of episodes left at which the vector phase hands
     them to single envs (0: never; None: :data:`TAIL` for a vector form, else 0); ``width`` the
-    vector env's slots at most (None: :data:`WIDTH`).
+    vector env's slots at most (None: :data:`WIDTH`). A generation whose evaluation raises is
+    evaluated once more on fresh envs (counted in ``retries``), then reported.
     """
 
     name = "batched"
@@ -117,6 +118,7 @@ class BatchedBackend:
         self.tail = int(tail)
         self._vectors = {}  # sub-env count -> vector env, the two most recently used
         self._singles = [self.env]  # single envs for the tail and for envs without a vector form
+        self.retries = 0  # generations evaluated again after a failure, since the backend was made
 
     # ------------------------------------------------------------------ contract
     def evaluate(self, networks: list[Network], seeds: list[int]) -> EvalResult:
@@ -130,6 +132,7 @@ class BatchedBackend:
         except FitnessKeyError:
             raise
         except Exception as first:  # one retry on fresh envs, then report
+            self.retries += 1
             self._remake()
             try:
                 return self._evaluate(networks, seeds)

@@ -77,6 +77,7 @@ class RayBackend:
         self._actor_class = ray.remote(num_cpus=1, max_restarts=0)(Evaluator)
         self._actors = [self._actor_class.remote(task) for _ in range(self.workers)]
         self._answered: set[int] = set()  # id() of the actors that have finished a call
+        self.retries = 0  # as ProcessBackend's: evaluations an actor retried, and chunks whose actor was lost
         self._closed = False
 
     def evaluate(self, networks: list[Network], seeds: list[int]) -> EvalResult:
@@ -114,6 +115,7 @@ class RayBackend:
                 if self._actors[i] is actor:
                     self._replace(i)
                     last[i] = 0.0
+                self.retries += 1
                 pending.extendleft(((c,), True) for c in reversed(indices))
                 continue
             for ref in done:
@@ -132,6 +134,7 @@ class RayBackend:
                     if self._actors[i] is actor:  # not yet replaced for another of its calls
                         self._replace(i)
                         last[i] = 0.0
+                    self.retries += 1
                     pending.extendleft(((c,), True) for c in reversed(indices))
                     continue
                 self._answered.add(id(actor))
@@ -139,6 +142,7 @@ class RayBackend:
                     raise_reply(reply)
                 fitnesses[list(indices)] = reply[1]
                 steps += reply[2]
+                self.retries += reply[3]
         return EvalResult(fitnesses, steps)
 
     def _replace(self, i: int) -> None:

@@ -28,6 +28,11 @@ one chunk (a step that never returns) does not hang or lose the run: it is kille
 and each candidate of its chunk is retried once, alone, on the new worker; a candidate whose
 worker dies or times out again is reported with the env id and the candidate index.
 
+``retries`` counts what was tried again since the backend was made: an evaluation a worker
+retried on a fresh env (as the serial and batched backends count theirs) and a chunk whose worker
+was lost (one retry, however many candidates it held), so a run that meets one failure counts
+one retry on every backend.
+
 >>> from ggp_agents.evaluation.backends import make_backend              # doctest: +SKIP
 >>> from ggp_agents.evaluation.core import EnvTask                         # doctest: +SKIP
 >>> backend = make_backend("process", EnvTask("CartPole-v1"), workers=2)   # doctest: +SKIP
@@ -133,7 +138,8 @@ class Evaluator:
     failure there, :class:`SerialBackend`'s candidate loop retries the chunk and names the
     candidate that fails (and if that loop succeeds, the worker stops batching: its env is one
     the batched backend cannot run). :meth:`evaluate` returns a tagged reply rather than raising, so a
-    failure crosses the process boundary as plain data: ``("ok", fitnesses, steps)``,
+    failure crosses the process boundary as plain data: ``("ok", fitnesses, steps, retries)``
+    (``retries``: the evaluations the path that gave the fitnesses tried again),
     ``("key_error", message)`` (a missing ``fitness_key``: a setting to fix, not retried, as in
     SerialBackend) or ``("failed", message)``.
     """
@@ -165,13 +171,14 @@ class Evaluator:
         batched_failed = False
         if self.batched is not None and networks:
             try:  # bit-identical to the serial loop; on any failure that loop retries and reports
+                before = self.batched.retries
                 result = self.batched.evaluate(networks, seeds)
-                return "ok", result.fitnesses.tolist(), result.steps
+                return "ok", result.fitnesses.tolist(), result.steps, self.batched.retries - before
             except FitnessKeyError as e:
                 return "key_error", e.args[0] if e.args else repr(e)
             except Exception:
                 batched_failed = True
-        fitnesses, steps = [], 0
+        fitnesses, steps, before = [], 0, self.serial.retries
         try:
             for index, net in zip(indices, networks):
                 result = self.serial.evaluate([net], seeds, start=index)
@@ -184,7 +191,7 @@ class Evaluator:
         if batched_failed:  # the serial loop did what the batched pass could not: drop the latter
             self.batched.close()
             self.batched = None
-        return "ok", fitnesses, steps
+        return "ok", fitnesses, steps, self.serial.retries - before
 
     def close(self) -> None:
         if self.batched is not None:
@@ -281,6 +288,7 @@ class ProcessBackend:
             self._ctx.set_forkserver_preload(["ggp_agents.evaluation.parallel", "ggp_envs"])
         self._per_worker = chunks_per_worker(task)
         self._workers: list[_Worker | None] = [None] * self.workers
+        self.retries = 0  # evaluations tried again (in a worker, or a chunk whose worker was lost) since the backend was made
         self._finalizer = weakref.finalize(self, _shutdown_workers, self._workers)
         self._start_missing()
 
@@ -337,6 +345,7 @@ class ProcessBackend:
                         raise_reply(reply)
                     fitnesses[list(indices)] = reply[1]
                     steps += reply[2]
+                    self.retries += reply[3]
         finally:
             # after an error or Ctrl-C, the workers still busy are stopped (and restarted by the
             # next evaluate), so no stale answer can reach a later generation
@@ -377,6 +386,7 @@ class ProcessBackend:
         if retry:
             hint = "; a step that never returns (or a far too small timeout) does this" if timed_out else ""
             raise EvaluationError(f"evaluating candidate {indices[0]} on {self.task.env_id} failed twice: its worker process {what}{hint}")
+        self.retries += 1
         pending.extendleft(((c,), True) for c in reversed(indices))
 
     def close(self) -> None:

@@ -7,6 +7,8 @@
   generation faces the same seeds), ``math.fsum`` of the episode fitnesses over K.
 - :class:`SerialBackend`: a whole generation, one candidate after another, in this process.
   Every other backend reproduces its fitnesses bit for bit.
+- :class:`RetryingEnv`: the retry rule (once more on a fresh env, then an error) that the serial
+  backend, the held-out run and ``ggp eval`` share.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from ggp_agents.evaluation.rollout import lockstep
 from ggp_agents.network import Network
 from ggp_agents.spaces import SpaceAdapter
 
-__all__ = ["SerialBackend", "evaluate_candidate", "run_episode"]
+__all__ = ["RetryingEnv", "SerialBackend", "evaluate_candidate", "run_episode"]
 
 
 def run_episode(env: gym.Env, adapter: SpaceAdapter, network: Network, seed: int, fitness_key: str | None = None) -> tuple[float, int]:
@@ -49,46 +51,88 @@ def evaluate_candidate(env, adapter, network: Network, seeds, fitness_key=None) 
     return (math.fsum(fitnesses) / len(fitnesses) if fitnesses else float("nan")), steps
 
 
+class RetryingEnv:
+    """An env that is made afresh after a failure: the one retry rule of ggp's evaluation in this process.
+
+    ``run(what, play, *args)`` returns ``play(env, adapter, *args)``; if that raises, the env is
+    closed (as far as it can be), made again with ``make()`` and ``play`` tried once more, then the
+    failure is an :class:`~ggp_agents.evaluation.core.EvaluationError` ("``what`` failed twice:
+    ..."). A missing
+    ``fitness_key`` (:class:`~ggp_agents.evaluation.core.FitnessKeyError`) is a setting to fix
+    and is raised at once; Ctrl-C is never caught. The serial backend's candidates, the trainer's
+    held-out episodes and ``ggp eval``/``ggp play``'s episodes all go through it. ``retries``
+    counts the plays tried again, ``last_error`` is the failure that caused the last one.
+    """
+
+    def __init__(self, make):
+        self.make = make
+        self.env, self.adapter = make()
+        self.retries = 0
+        self.last_error: Exception | None = None
+
+    def run(self, what: str, play, *args):
+        try:
+            return play(self.env, self.adapter, *args)
+        except FitnessKeyError:
+            raise
+        except Exception as e:  # once more on a fresh env, then report
+            first = self.last_error = e
+        self.retries += 1
+        try:
+            self.remake()
+            return play(self.env, self.adapter, *args)
+        except FitnessKeyError:
+            raise
+        except Exception as e:
+            raise EvaluationError(f"{what} failed twice: {e!r} (first: {first!r})") from e
+
+    def remake(self) -> None:
+        try:
+            self.env.close()
+        except Exception:  # a broken env may not close; the error to report is the first one
+            pass
+        self.env, self.adapter = self.make()
+
+    def close(self) -> None:
+        self.env.close()
+
+
 class SerialBackend:
     """Evaluate a generation one candidate after another in this process.
 
-    A candidate whose evaluation raises is tried once more on a freshly made env, then reported
-    as :class:`~ggp_agents.evaluation.core.EvaluationError` naming the env and the candidate; a
-    missing ``fitness_key`` is a setting to fix and is raised at once.
+    A candidate whose evaluation raises is tried once more on a freshly made env
+    (:class:`RetryingEnv`), then reported as :class:`~ggp_agents.evaluation.core.EvaluationError`
+    naming the env and the candidate; a missing ``fitness_key`` is a setting to fix and is raised
+    at once. ``retries``: the candidates tried again since the backend was made.
     """
 
     name = "serial"
 
     def __init__(self, task: EnvTask, workers: int | None = None):
         self.task = task
-        self.env, self.adapter = task.make()
+        self._env = RetryingEnv(task.make)
+
+    @property
+    def env(self) -> gym.Env:
+        return self._env.env
+
+    @property
+    def adapter(self) -> SpaceAdapter:
+        return self._env.adapter
+
+    @property
+    def retries(self) -> int:
+        return self._env.retries
 
     def evaluate(self, networks: list[Network], seeds: list[int], start: int = 0) -> EvalResult:
         """Fitness of each network in order; ``start`` numbers the candidates in error messages
         (a worker evaluating a chunk of a generation passes its offset)."""
         fitnesses, steps = np.empty(len(networks)), 0
+        key, env_id = self.task.fitness_key, self.task.env_id
         for i, net in enumerate(networks):
-            try:
-                fitnesses[i], n = evaluate_candidate(self.env, self.adapter, net, seeds, self.task.fitness_key)
-            except FitnessKeyError:
-                raise
-            except Exception as first:  # one retry on a fresh env, then report
-                try:
-                    self._remake()
-                    fitnesses[i], n = evaluate_candidate(self.env, self.adapter, net, seeds, self.task.fitness_key)
-                except Exception as e:
-                    raise EvaluationError(
-                        f"evaluating candidate {start + i} on {self.task.env_id} failed twice: {e!r} (first: {first!r})"
-                    ) from e
+            fitnesses[i], n = self._env.run(f"evaluating candidate {start + i} on {env_id}", evaluate_candidate, net, seeds, key)
             steps += n
         return EvalResult(fitnesses, steps)
 
-    def _remake(self) -> None:
-        try:
-            self.env.close()
-        except Exception:  # a broken env may not close; the error to report is the first one
-            pass
-        self.env, self.adapter = self.task.make()
-
     def close(self) -> None:
-        self.env.close()
+        self._env.close()

@@ -49,10 +49,11 @@ class SelfPlayBackend:
     Keeps the backend contract (``name``, ``evaluate(networks, seeds) -> EvalResult``,
     ``close()``) and the trainer's stateful-evaluator hooks (``after_generation``,
     ``state_dict``, ``load_state_dict``). Evaluation is serial; ``workers`` is accepted for the
-    contract and must be None or 1.
+    contract and must be None or 1. Matches are not retried (``retries`` stays 0).
     """
 
     name = "selfplay"
+    retries = 0
 
     def __init__(self, task: EnvTask, workers: int | None = None, config: SelfPlayConfig | None = None):
         if workers not in (None, 1):

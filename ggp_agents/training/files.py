@@ -4,7 +4,7 @@
   and the run's identity: ``run_id`` (a random id made when ``train`` starts) and ``config_hash``
   (:func:`config_hash`: the SHA-256 of the settings that decide the run's course);
 - ``log.jsonl``: one JSON object per generation (fitness best/mean/std/min, species, network
-  size, evaluations, env steps, rates, elapsed time);
+  size, evaluations, env steps, the evaluations retried after a failure, rates, elapsed time);
 - ``checkpoints/checkpoint-GGGGGG.json``: the whole strategy, trainer and backend state every
   ``checkpoint_every`` generations, at the end and on Ctrl-C (the last ``keep_checkpoints``
   kept), from which a run continues exactly. Each names its run id, config hash and generation
@@ -136,6 +136,7 @@ def _check_checkpoint(data: dict, path) -> dict:
         check_field(trainer, name, types, path, where="trainer.")
     check_field(trainer, "champion", (dict, type(None)), path, optional=True, where="trainer.")
     check_field(trainer, "confirmation_attempts", (int,), path, optional=True, where="trainer.")
+    check_field(trainer, "retries", (int,), path, optional=True, where="trainer.")
     check_field(data, "strategy", (dict,), path)
     check_field(data, "log_row", (dict, type(None)), path, optional=True)
     check_field(data, "backend", (dict, type(None)), path, optional=True)

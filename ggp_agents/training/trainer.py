@@ -23,9 +23,11 @@ loses only that generation's work.
 (:mod:`~ggp_agents.training.lock`: one writer per directory); ``train`` gives the run its id, and
 ``resume`` loads only that run's checkpoints (:mod:`~ggp_agents.training.files`). The champion is
 saved before the held-out episodes, which retry a failing episode once on a fresh env as training
-does. A candidate whose fitness is NaN counts as the worst (the strategies' rule); a generation
-whose every fitness is NaN or infinite is an :class:`~ggp_agents.evaluation.EvaluationError`
-naming the env and the generation.
+does. The evaluations a backend tried again are counted: each generation's in its log row
+(``retries``), the run's in ``summary.json`` (``retries``; the held-out run's,
+``heldout_retries``). A candidate whose fitness is NaN counts as the worst (the strategies'
+rule); a generation whose every fitness is NaN or infinite is an
+:class:`~ggp_agents.evaluation.EvaluationError` naming the env and the generation.
 """
 
 from __future__ import annotations
@@ -48,8 +50,8 @@ from ggp_agents.champion import save_champion
 from ggp_agents.config import atomic_write_text, decode_nonfinite, strict_dumps
 from ggp_agents.envs import TWO_PLAYER, agent_spaces, resolve
 from ggp_agents.evaluation.backends import make_backend
-from ggp_agents.evaluation.core import EnvTask, EvaluationError, FitnessKeyError
-from ggp_agents.evaluation.serial import evaluate_candidate
+from ggp_agents.evaluation.core import EnvTask, EvaluationError
+from ggp_agents.evaluation.serial import RetryingEnv, evaluate_candidate
 from ggp_agents.selfplay import SelfPlayConfig, SelfPlayTask
 from ggp_agents.spaces import SpaceAdapter
 from ggp_agents.training.bounds import check_memory
@@ -73,7 +75,8 @@ class TrainResult:
     ``fitness`` is the champion's training fitness, ``validation`` its mean on the validation
     seeds it was chosen on, ``confirmation`` its mean on the confirmation seeds (None when not
     measured); ``solved`` is True only when the held-out mean reaches ``threshold``, None when there
-    is no threshold or no held-out figure.
+    is no threshold or no held-out figure. ``retries``: the evaluations the backend tried again after
+    a failure over the whole run (resumes included); ``heldout_retries``: the held-out episodes'.
     """
 
     champion: Any
@@ -92,6 +95,7 @@ class TrainResult:
     confirmation: float | None = None
     solved: bool | None = None
     heldout_retries: int = 0
+    retries: int = 0
 
     def summary(self) -> dict:
         return {
@@ -101,6 +105,7 @@ class TrainResult:
             "heldout_mean": self.heldout_mean,
             "heldout_std": self.heldout_std,
             "heldout_retries": self.heldout_retries,
+            "retries": self.retries,
             "threshold": self.threshold,
             "solved": self.solved,
             "generations": self.generations,
@@ -126,7 +131,8 @@ def default_run_dir(env_id: str, algorithm: str, seed: int) -> Path:
 def log_row(generation: int, networks, result, seconds: float, metrics: dict, totals: dict) -> dict:
     """A generation's line of ``log.jsonl``: its fitness figures, the champion's (training, validation,
     confirmation, and whether that confirms the threshold: None without confirmation), the
-    strategy's metrics, network sizes, the run's totals and rates."""
+    strategy's metrics, network sizes, the run's totals and rates, and ``retries``: the evaluations
+    the backend tried again in this generation (training, validation and confirmation)."""
     f = np.asarray(result.fitnesses, dtype=np.float64)
     finite = f[np.isfinite(f)]
     stat = (lambda fn: float(fn(finite))) if finite.size else (lambda fn: float("nan"))
@@ -148,6 +154,7 @@ def log_row(generation: int, networks, result, seconds: float, metrics: dict, to
         "connections_mean": float(np.mean([n.n_connections for n in networks])),
         "evaluations": totals["evaluations"],
         "env_steps": totals["env_steps"],
+        "retries": totals["retries"],
         "evals_per_s": len(networks) / seconds if seconds > 0 else None,
         "steps_per_s": result.steps / seconds if seconds > 0 else None,
         "seconds": seconds,
@@ -183,6 +190,7 @@ class _Run:
         self.evaluations = 0
         self.env_steps = 0
         self.elapsed = 0.0
+        self.retries = 0  # evaluations the backend tried again, over the run (resumes included)
         self.last_best = -math.inf
         self.champions = ChampionPolicy(self.strategy, cfg.seed, cfg.validation_episodes, cfg.validation_top, cfg.confirmation_episodes,
                                         validate=not env.two_player)
@@ -206,7 +214,7 @@ class _Run:
         """Remember the state after a complete generation (what a checkpoint writes)."""
         state = {
             "trainer": {"evaluations": self.evaluations, "env_steps": self.env_steps, "elapsed": self.elapsed, "last_best": self.last_best,
-                        **self.champions.state()},
+                        "retries": self.retries, **self.champions.state()},
             "log_row": self._last_row,  # restores the log's last line if a crash cut it off
             "backend": self.backend.state_dict() if hasattr(self.backend, "state_dict") else None,
             "strategy": self.strategy.state_dict(),
@@ -231,6 +239,7 @@ class _Run:
         t = data["trainer"]
         self.evaluations, self.env_steps, self.elapsed = int(t["evaluations"]), int(t["env_steps"]), float(t["elapsed"])
         self.last_best = float(t["last_best"])
+        self.retries = int(t.get("retries", 0))  # a checkpoint written before retries were counted: none counted
         try:
             self.champions.restore(t)
             if self.champions.champion is not None:
@@ -271,7 +280,7 @@ class _Run:
         stopped_by = None
         try:
             while (stopped_by := self.stop_reason()) is None:
-                start = time.perf_counter()
+                start, retries_before = time.perf_counter(), backend.retries
                 candidates = strategy.ask()
                 networks = [strategy.network(c) for c in candidates]
                 result = backend.evaluate(networks, generation_seeds(cfg.seed, strategy.generation, cfg.episodes))
@@ -289,9 +298,11 @@ class _Run:
                 self.elapsed += seconds
                 self.evaluations += len(candidates)
                 self.env_steps += result.steps
+                retried = backend.retries - retries_before
+                self.retries += retried
                 row = log_row(strategy.generation, networks, result, seconds, metrics, {
                     "best_so_far": strategy.best_fitness, **self.champion_figures(),
-                    "evaluations": self.evaluations, "env_steps": self.env_steps, "elapsed": self.elapsed,
+                    "evaluations": self.evaluations, "env_steps": self.env_steps, "elapsed": self.elapsed, "retries": retried,
                 })
                 if hasattr(backend, "after_generation"):  # a stateful evaluator (self-play's hall of fame)
                     row.update(backend.after_generation(strategy, result) or {})
@@ -359,6 +370,7 @@ class _Run:
             confirmation=figures["champion_confirmation"],
             solved=solved,
             heldout_retries=retries,
+            retries=self.retries,
         )
         self.save_champion(network, genome, fitness, {"episodes": cfg.heldout_episodes, "mean": mean, "std": std,
                                                       "fitness_key": cfg.fitness_key, "retries": retries})
@@ -367,37 +379,20 @@ class _Run:
 
     def heldout(self, network) -> tuple[list[float], int]:
         """The champion's fitness on each held-out seed, and how many episodes were retried: as in
-        training, an episode that raises is played once more on a fresh env, then reported."""
+        training (:class:`~ggp_agents.evaluation.serial.RetryingEnv`), an episode that raises is
+        played once more on a fresh env, then reported."""
         cfg = self.cfg
         if not cfg.heldout_episodes:
             return [], 0
-        fitnesses, retries = [], 0
-        env, adapter = self.task.make()
+        runner = RetryingEnv(self.task.make)
         try:
-            for s in heldout_seeds(cfg.seed, cfg.heldout_episodes):
-                try:
-                    fitnesses.append(evaluate_candidate(env, adapter, network, [s], cfg.fitness_key)[0])
-                    continue
-                except FitnessKeyError:
-                    raise
-                except Exception as first:
-                    error = first
-                retries += 1
-                try:
-                    env.close()
-                except Exception:  # a broken env may not close; the error to report is the first one
-                    pass
-                env, adapter = self.task.make()
-                try:
-                    fitnesses.append(evaluate_candidate(env, adapter, network, [s], cfg.fitness_key)[0])
-                except Exception as e:
-                    raise EvaluationError(
-                        f"the champion's held-out episode on {self.env_id} (seed {s}) failed twice: {e!r} (first: {error!r}); "
-                        f"champion.json is saved, without held-out figures"
-                    ) from e
+            fitnesses = [runner.run(f"the champion's held-out episode on {self.env_id} (seed {s})", evaluate_candidate, network, [s],
+                                    cfg.fitness_key)[0] for s in heldout_seeds(cfg.seed, cfg.heldout_episodes)]
+        except EvaluationError as e:
+            raise EvaluationError(f"{e}; champion.json is saved, without held-out figures") from e
         finally:
-            env.close()
-        return fitnesses, retries
+            runner.close()
+        return fitnesses, runner.retries
 
     def save_champion(self, network, genome, fitness: float, heldout: dict) -> None:
         cfg = self.cfg

@@ -345,9 +345,9 @@ def test_workers_run_their_chunk_batched_with_the_serial_fitnesses(env_id):
     evaluator = Evaluator(task)
     try:
         assert evaluator.batched is not None  # a vector env, or single envs in lockstep
-        status, fitnesses, steps = evaluator.evaluate(tuple(range(0, 24, 2)), networks, [3, 4])
+        status, fitnesses, steps, retries = evaluator.evaluate(tuple(range(0, 24, 2)), networks, [3, 4])
         expected = [evaluate_candidate(env, adapter, n, [3, 4]) for n in networks]
-        assert status == "ok" and fitnesses == [f for f, _ in expected] and steps == sum(n for _, n in expected)
+        assert status == "ok" and fitnesses == [f for f, _ in expected] and steps == sum(n for _, n in expected) and retries == 0
     finally:
         evaluator.close()
         env.close()
