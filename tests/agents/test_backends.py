@@ -171,6 +171,45 @@ def test_train_on_backend_writes_the_serial_log_and_champion(request, tmp_path, 
     assert champion == {k: v for k, v in serial_champion.items() if k != "run_id"}
 
 
+def _flaky_run(out: Path, name: str, generations: int, resume_to: int | None = None) -> tuple[list[dict], dict]:
+    """A run on the flaky env whose one poisoned step fails once (the marker beside ``out``): its log rows
+    (timing left out) and summary; resumed to ``resume_to`` generations if given."""
+    from ggp_agents import resume
+
+    marker = out.parent / f"{out.name}-failed-once"
+    train(flaky_env.TASK_ID, "neat", pop_size=12, generations=generations, episodes=2, heldout_episodes=2, backend=name,
+          workers=None if name in ("serial", "batched") else WORKERS, env_kwargs={"failure": "raise", "once": str(marker)}, out=out)
+    assert marker.exists(), "a candidate of the first generation should have taken the poisoned action"
+    if resume_to is not None:
+        resume(out, generations=resume_to)
+    rows = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()]
+    return [{k: v for k, v in row.items() if k not in TIMING} for row in rows], json.loads((out / "summary.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def flaky_serial_run(tmp_path_factory):
+    return _flaky_run(tmp_path_factory.mktemp("flaky") / "serial", "serial", 4)
+
+
+@pytest.mark.parametrize("name", ["batched", *PARALLEL])
+def test_a_retried_failure_is_counted_in_the_log_and_summary_alike_on_every_backend(request, tmp_path, flaky_serial_run, name, no_hang):
+    if name == "ray":
+        request.getfixturevalue("ray_session")
+    rows, summary = _flaky_run(tmp_path / name, name, 4)
+    serial_rows, serial_summary = flaky_serial_run
+    assert [r["retries"] for r in serial_rows] == [1, 0, 0, 0]  # the one failure, in the generation it happened
+    assert serial_summary["retries"] == 1 and serial_summary["heldout_retries"] == 0
+    assert rows == serial_rows
+    assert (summary["retries"], summary["heldout_retries"]) == (1, 0)
+
+
+def test_the_retry_count_survives_a_resume(tmp_path, flaky_serial_run, no_hang):
+    rows, summary = _flaky_run(tmp_path / "resumed", "serial", 2, resume_to=4)  # the failure before the stop, none after
+    serial_rows, serial_summary = flaky_serial_run
+    assert rows == serial_rows
+    assert summary["retries"] == serial_summary["retries"] == 1
+
+
 # ------------------------------------------------------------------ failures
 POISONED = 7
 
@@ -205,14 +244,18 @@ def test_candidate_that_always_raises_is_reported_with_env_and_index(backend_for
     assert backend.evaluate(healthy, SEEDS).fitnesses.tolist() == _flaky_reference(healthy)
 
 
-@pytest.mark.parametrize("name", ALL)
-def test_candidate_that_raises_once_succeeds_on_retry(backend_for, name, tmp_path, no_hang):
+@pytest.mark.parametrize("name", [*ALL, "batched"])
+def test_candidate_that_raises_once_succeeds_on_retry_counted_once(backend_for, name, tmp_path, no_hang):
     marker = tmp_path / "failed-once"
     backend = backend_for(name, EnvTask(flaky_env.TASK_ID, {"failure": "raise", "once": str(marker)}))
     networks = _flaky_networks()
+    assert backend.retries == 0
     result = backend.evaluate(networks, SEEDS)
     assert marker.exists(), "the poisoned candidate should have failed once"
     assert result.fitnesses.tolist() == _flaky_reference(networks)
+    assert backend.retries == 1  # one failure, one retry, whichever backend
+    backend.evaluate(networks, SEEDS)
+    assert backend.retries == 1  # a generation without failure adds none
 
 
 @pytest.mark.parametrize("name", PARALLEL)
@@ -233,6 +276,7 @@ def test_worker_that_dies_once_is_replaced_and_the_chunk_retried(backend_for, na
     result = backend.evaluate(networks, SEEDS)
     assert marker.exists(), "the poisoned candidate should have killed its worker once"
     assert result.fitnesses.tolist() == _flaky_reference(networks)
+    assert backend.retries == 1  # the lost chunk, retried candidate by candidate, is one retry
 
 
 @pytest.mark.parametrize("name", PARALLEL)
@@ -432,6 +476,7 @@ def test_a_step_that_hangs_once_is_retried_after_the_timeout(hanging_backend, na
     result = backend.evaluate(networks, SEEDS)
     assert marker.exists(), "the poisoned candidate should have hung once"
     assert result.fitnesses.tolist() == _flaky_reference(networks)
+    assert backend.retries == 1
 
 
 @pytest.mark.parametrize("timeout", [0, -1.0, float("nan"), float("inf"), "5", True])
