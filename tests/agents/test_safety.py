@@ -403,6 +403,23 @@ def test_the_champion_is_saved_before_the_held_out_run(tmp_path, failing_heldout
     assert champion.data["generation"] == 2 and champion.data["heldout"]["mean"] is None
 
 
+@pytest.mark.parametrize("always", [False, True])
+def test_ggp_eval_retries_a_failing_episode_as_training_does(tmp_path, monkeypatch, capsys, always):
+    from ggp_agents.cli import main
+
+    train(SIGNAL_ID, "neat", pop_size=10, generations=1, episodes=1, heldout_episodes=1, out=tmp_path / "run")
+    monkeypatch.setattr(_Signal, "FAIL", {6})
+    monkeypatch.setattr(_Signal, "ALWAYS", always)
+    capsys.readouterr()
+    code = main(["eval", str(tmp_path / "run"), "--episodes", "3", "--seed", "5"])
+    err = capsys.readouterr().err
+    if always:  # the shared retry rule's error, one line, exit 1
+        assert code == 1 and f"ggp: error: episode 2 (seed 6) on {SIGNAL_ID} failed twice" in err and "Traceback" not in err
+    else:
+        assert code == 0
+        assert "ggp: warning: episode 2 (seed 6) raised RuntimeError('flaky env: seed 6'); played again on a fresh env (1 retry)" in err
+
+
 # -------------------------------------------------------------------- signals and exit codes
 def test_sigterm_writes_a_checkpoint_and_exits_143_and_the_run_resumes(tmp_path):
     proc = start(tmp_path, "train", "CartPole-v1", "--generations", "100000", "--seed", "1", "--out", "run", *TINY)
