@@ -57,6 +57,7 @@ import math
 import multiprocessing
 import os
 import signal
+import threading
 import time
 import weakref
 from collections import deque
@@ -207,21 +208,43 @@ def raise_reply(reply: tuple) -> None:
 
 
 # --------------------------------------------------------------------------- process pool
-def _worker_main(conn, task: EnvTask) -> None:
-    """A pool worker: build the env, say ``("ready", error)``, then evaluate chunks until ``None`` or EOF."""
+def _watch_main(alive) -> None:
+    """End this worker once the main process is gone: a daemon thread waits on ``alive``, a pipe
+    the main process never writes to, whose end there closes when it stops, however it stops. A
+    worker notices a main process that stopped by reading EOF on its own pipe, but not one killed
+    (SIGKILL) while the worker is busy in a long or hung step, and the forkserver outlives its
+    workers: without this, both would be left running."""
+
+    def watch():
+        try:
+            alive.recv_bytes()
+        except (EOFError, OSError):
+            pass
+        os._exit(0)
+
+    threading.Thread(target=watch, name="ggp-watch-main", daemon=True).start()
+
+
+def _worker_main(conn, task: EnvTask, alive=None) -> None:
+    """A pool worker: build the env, say ``("ready", error)``, then evaluate chunks until ``None`` or EOF.
+
+    If the main process is gone (stopped by a signal while this worker started or evaluated), the
+    worker ends quietly: there is no one to answer, and a traceback would only clutter the terminal.
+    """
+    if alive is not None:
+        _watch_main(alive)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's: it checkpoints
     evaluator = Evaluator(task)
     try:
         conn.send(("ready", evaluator.error))
         while True:
-            try:
-                job = conn.recv()
-            except (EOFError, OSError):
-                break
+            job = conn.recv()
             if job is None:
                 break
             indices, networks, seeds = job
             conn.send(("done", indices[0], evaluator.evaluate(indices, networks, seeds)))
+    except (EOFError, OSError):  # the main process closed the pipe or is gone
+        pass
     finally:
         evaluator.close()
 
@@ -231,9 +254,11 @@ class _Worker:
 
     def __init__(self, ctx, task: EnvTask):
         self.conn, child = ctx.Pipe()
-        self.process = ctx.Process(target=_worker_main, args=(child, task), name="ggp-eval-worker", daemon=True)
+        alive, self._alive = ctx.Pipe(duplex=False)  # never written: the worker's EOF when this process is gone
+        self.process = ctx.Process(target=_worker_main, args=(child, task, alive), name="ggp-eval-worker", daemon=True)
         self.process.start()
         child.close()
+        alive.close()
         self.job: tuple | None = None
         self.deadline = math.inf  # when the job's time is up (ProcessBackend's timeout)
         self.ready = False  # it has built its env (or failed to) and said so
@@ -244,6 +269,7 @@ class _Worker:
             self.process.kill()
         self.process.join()
         self.conn.close()
+        self._alive.close()
         return self.process.exitcode
 
 
