@@ -10,9 +10,12 @@ Ray is imported only when a RayBackend is made.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import os
+import signal
+import threading
 import time
 import warnings
 
@@ -36,6 +39,26 @@ def _import_ray():
     return ray
 
 
+@contextlib.contextmanager
+def _keep_signal_handlers():
+    """Give SIGINT and SIGTERM back the handlers they had before the block (in the main thread).
+
+    ``ray.init`` installs its own: for SIGTERM, a C stack dump ("*** SIGTERM received ...") and
+    ``sys.exit(15)``, which would skip the caller's handler (``ggp train``'s: a checkpoint, exit
+    code 143, and :meth:`RayBackend.close` shutting Ray down on the way out).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in saved.items():
+            if handler is not None:  # None: set outside Python, nothing to give back
+                signal.signal(s, handler)
+
+
 class RayBackend:
     """Evaluate a generation on ``workers`` Ray actors (None: every CPU of the cluster).
 
@@ -44,7 +67,9 @@ class RayBackend:
     connects to a running cluster (``ray start --head`` on one machine, ``ray start
     --address=HOST:PORT`` on the others). Each actor takes one CPU and holds its env; ggp and the
     env's package must be installed on every node. :meth:`close` kills the actors, and shuts Ray
-    down only if this backend started it. ``timeout`` as for :class:`ProcessBackend`: a call
+    down only if this backend started it. The SIGINT and SIGTERM handlers this process had before
+    ``ray.init`` are kept (Ray's own would replace them), so a stopped run still checkpoints and
+    closes the backend. ``timeout`` as for :class:`ProcessBackend`: a call
     past it (counted from when the actor could start it) kills and replaces its actor.
     """
 
@@ -61,10 +86,11 @@ class RayBackend:
         self.started_ray = False
         if not ray.is_initialized():
             quiet = dict(log_to_driver=False, logging_level=logging.WARNING)
-            if address is None:
-                ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, **quiet)
-            else:
-                ray.init(address=address, **quiet)
+            with _keep_signal_handlers():
+                if address is None:
+                    ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, **quiet)
+                else:
+                    ray.init(address=address, **quiet)
             self.started_ray = True
         cpus = int(ray.cluster_resources().get("CPU", 0))
         if cpus < 1:

@@ -36,13 +36,15 @@ class FlakyEnv(gym.Env):
         once: a file path; if given, the failure happens only while that file does not exist,
             and the file is created just before failing, so a retry succeeds.
         length: steps per episode.
+        make_delay: seconds the env takes to be made (a worker slow to start).
     """
 
-    def __init__(self, failure: str = "none", once: str | None = None, length: int = 5):
+    def __init__(self, failure: str = "none", once: str | None = None, length: int = 5, make_delay: float = 0.0):
         if failure not in ("none", "raise", "exit", "hang", "exit_on_make"):
             raise ValueError(f"invalid failure={failure!r}: expected 'none', 'raise', 'exit', 'hang' or 'exit_on_make'")
         if failure == "exit_on_make":
             os._exit(4)
+        time.sleep(make_delay)
         self.failure, self.once, self.length = failure, once, length
         self.observation_space = spaces.Box(0.0, 1.0, (1,), dtype=np.float64)
         self.action_space = spaces.Discrete(3)
