@@ -128,7 +128,7 @@ class RunDirectory:
         self.elapsed += seconds
         best = self.strategy.best_fitness
         totals = {"best_so_far": best, "champion_fitness": best, "champion_validation": None, "champion_confirmation": None,
-                  "threshold_confirmed": None, "evaluations": self.evaluations, "env_steps": 0, "elapsed": self.elapsed}
+                  "threshold_confirmed": None, "evaluations": self.evaluations, "env_steps": 0, "retries": 0, "elapsed": self.elapsed}
         result = SimpleNamespace(fitnesses=fitnesses, steps=0)
         self.files.append_log(log_row(self.strategy.generation, networks, result, seconds, metrics or {}, totals))
 

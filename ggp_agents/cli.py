@@ -328,6 +328,8 @@ def _print_summary(result, wall: float) -> None:
     rows = [
         ("generations", f"{result.generations}"),
         ("evaluations", f"{result.evaluations:,} ({result.env_steps:,} env steps)"),
+        *([("retries", f"{result.retries + result.heldout_retries} (evaluations that raised and were played again on a fresh env; "
+                       f"{result.heldout_retries} in the held-out run)")] if result.retries or result.heldout_retries else []),
         ("wall time", f"{wall:.1f} s"),
         ("training time", f"{result.elapsed:.1f} s (all generations, across resumes)"),
         ("training fitness", f"{_num(result.fitness)} (the champion's, on its training episodes)"),

@@ -4,11 +4,16 @@
 generations, evaluations, the champion's training fitness, its held-out mean, whether it solved
 the threshold, the training time, and the run's status:
 
-- ``finished``: ``summary.json`` is there and no generation was logged after it;
-- ``in progress``: not finished, and the log (or, before the first generation, the config) was
-  written within the last :data:`ACTIVE_SECONDS` seconds or three of its generations, whichever
-  is longer (ggp keeps no lock file, so this is a guess from the files' times);
+- ``in progress``: a live ``ggp train`` or ``ggp resume`` holds the run's lock
+  (:meth:`~ggp_agents.training.lock.RunLock.held`; a lock file left by a writer that was killed
+  is no lock);
+- ``finished``: not in progress, ``summary.json`` is there and no generation was logged after it;
 - ``unfinished``: neither (interrupted or crashed: ``ggp resume RUN_DIR`` goes on).
+
+Where locks cannot be told (no ``fcntl``, a file system without locks), ``in progress`` is a
+guess from the files' times: not finished, and the log (or, before the first generation, the
+config) written within the last :data:`ACTIVE_SECONDS` seconds or three of its generations,
+whichever is longer.
 
 :func:`find_runs` finds the run directories (folders holding ``config.json``) under a folder, at
 any depth, without looking inside them. :func:`list_runs` reads them all, oldest first; a run
@@ -27,10 +32,12 @@ from pathlib import Path
 from ggp_agents.config import read_json_object
 from ggp_agents.reports._format import number
 from ggp_agents.reports.report import RUN_FORMAT, RUN_FORMAT_VERSION, Run, load_run
+from ggp_agents.training.lock import RunLock
 
 __all__ = ["ACTIVE_SECONDS", "RunFacts", "add_runs_arguments", "find_runs", "list_runs", "run_facts", "run_runs", "runs_table"]
 
-#: A run not finished whose files changed this recently (or within three of its generations) is in progress.
+#: Where locks cannot be told: a run not finished whose files changed this recently (or within three of its
+#: generations) is in progress.
 ACTIVE_SECONDS = 120.0
 
 
@@ -77,8 +84,13 @@ def _finite(x) -> float | None:
 def _status(run_dir: Path, finished: bool, last_row: dict | None, now: float) -> tuple[str, float]:
     log, config, summary = (_mtime(run_dir / name) for name in ("log.jsonl", "config.json", "summary.json"))
     updated = max(t for t in (log, config, summary, 0.0) if t is not None)
+    held = RunLock(run_dir).held()
+    if held:
+        return "in progress", updated
     if finished and (log is None or summary >= log):
         return "finished", updated
+    if held is not None:
+        return "unfinished", updated
     seconds = float((last_row or {}).get("seconds") or 0.0)
     recent = (log if log is not None else config) or 0.0
     return ("in progress" if now - recent <= max(ACTIVE_SECONDS, 3 * seconds) else "unfinished"), updated

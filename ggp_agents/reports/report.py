@@ -167,6 +167,20 @@ def _verdict(threshold: float, held: dict | None, summary: dict) -> str:
     return text
 
 
+def _retries_row(run: Run) -> list[tuple[str, str]]:
+    """A "Retries" row where the run retried any evaluation (the log's ``retries``, the summary's
+    ``heldout_retries``); none otherwise, nor for a run logged before retries were counted."""
+    def count(x) -> int:
+        return x if isinstance(x, int) and not isinstance(x, bool) and x > 0 else 0
+
+    training = sum(count(r.get("retries")) for r in run.log)
+    heldout = count((run.summary or {}).get("heldout_retries"))
+    if not training and not heldout:
+        return []
+    where = f"{number(training)} in training" + (f", {number(heldout)} in the held-out run" if heldout else "")
+    return [("Retries", f"{number(training + heldout)} ({where}: evaluations that raised and were played again on a fresh env)")]
+
+
 def summary_rows(run: Run, held: dict | None) -> list[tuple[str, str]]:
     """The summary table as (label, value) pairs."""
     train, last = run.config["train"], run.log[-1]
@@ -190,6 +204,7 @@ def summary_rows(run: Run, held: dict | None) -> list[tuple[str, str]]:
         ("Generations", number(generations)),
         ("Evaluations", number(evaluations)),
         ("Env steps", number(env_steps)),
+        *_retries_row(run),
         ("Wall time", duration(elapsed)),
         ("Stopped by", _stopped_by(s, train)),
         ("Best training fitness", number(best)),

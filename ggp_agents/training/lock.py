@@ -5,6 +5,8 @@ The lock is ``fcntl.flock`` on ``RUN_DIR/run.lock`` (POSIX), taken without waiti
 :class:`RunInUseError` that names the holder's pid (written into the file). The kernel drops a
 flock when its process dies, however it dies (SIGKILL included), so a ``run.lock`` left behind
 is not a lock: the next writer takes it and overwrites the pid. The file is removed on release.
+:meth:`RunLock.held` tells, without taking it, whether a live process holds it (``ggp runs``'
+"in progress").
 
 Where ``fcntl`` is missing (Windows) or the file system has no locks, the run goes on unlocked
 (the latter with a warning).
@@ -50,16 +52,45 @@ class RunLock:
         except (OSError, ValueError, KeyError, TypeError, OverflowError):
             return "an unknown process"
 
+    def held(self) -> bool | None:
+        """Whether a live process holds the lock: False if there is no lock file or only one left by a
+        writer that died; None where it cannot be told (no ``fcntl``, a file system without locks).
+
+        It looks by taking the lock shared for an instant (a writer that tries then waits it out).
+        """
+        if fcntl is None:  # pragma: no cover
+            return None
+        try:
+            fd = os.open(self.path, os.O_RDONLY)
+        except FileNotFoundError:
+            return False
+        except OSError:
+            return None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+        except OSError:
+            return None
+        finally:
+            os.close(fd)  # closing drops a lock taken here
+        return False
+
     def acquire(self) -> RunLock:
         if fcntl is None:  # pragma: no cover
             return self
         self.run_dir.mkdir(parents=True, exist_ok=True)
+        patience = 3  # tries while a reader's held() may have the lock for an instant
         while True:
             fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
                 os.close(fd)
+                if patience:
+                    patience -= 1
+                    time.sleep(0.05)
+                    continue
                 raise RunInUseError(
                     f"{self.run_dir} is in use by another ggp train or resume ({self.holder()}); "
                     "wait for it to finish or stop it, or choose another --out"

@@ -204,10 +204,13 @@ def test_a_retried_failure_is_counted_in_the_log_and_summary_alike_on_every_back
 
 
 def test_the_retry_count_survives_a_resume(tmp_path, flaky_serial_run, no_hang):
+    from ggp_agents.reports.report import load_run, summary_rows
+
     rows, summary = _flaky_run(tmp_path / "resumed", "serial", 2, resume_to=4)  # the failure before the stop, none after
     serial_rows, serial_summary = flaky_serial_run
     assert rows == serial_rows
     assert summary["retries"] == serial_summary["retries"] == 1
+    assert dict(summary_rows(load_run(tmp_path / "resumed"), None))["Retries"].startswith("1 (1 in training: ")  # the report says so
 
 
 # ------------------------------------------------------------------ failures

@@ -248,23 +248,33 @@ def test_ggp_runs_lists_every_run_with_its_numbers(runs, capsys):
 
 
 def test_ggp_runs_sorts_by_time_and_shows_runs_in_progress_and_unfinished(runs, tmp_path, capsys):
+    from ggp_agents.training.lock import LOCK_NAME, RunLock
+
     base = tmp_path / "runs"
-    old, busy, done = (shutil.copytree(runs["neat-0"], base / name) for name in ("old", "busy", "done"))
-    for path in (old, busy):
+    old, crashed, busy, done = (shutil.copytree(runs["neat-0"], base / name) for name in ("old", "crashed", "busy", "done"))
+    for path in (old, crashed, busy):
         (path / "summary.json").unlink()
         (path / "champion.json").unlink()
     hour_ago = time.time() - 3600
-    os.utime(busy / "log.jsonl")  # written just now
     for path in old.iterdir():
         os.utime(path, (hour_ago, hour_ago))
+    # killed a moment ago: its log is fresh and its lock file stayed behind, but nobody holds the lock
+    (crashed / LOCK_NAME).write_text(json.dumps({"pid": 999999, "host": "here", "since": time.time()}))
+    os.utime(crashed / "log.jsonl", (time.time() + 1, time.time() + 1))
+    os.utime(busy / "log.jsonl", (time.time() + 2, time.time() + 2))
     os.utime(done / "summary.json", (time.time() + 5, time.time() + 5))  # the newest
-    listed = list_runs(base)
-    assert [f.path.name for f in listed] == ["old", "busy", "done"]
-    assert [f.verdict for f in listed] == ["unfinished", "in progress", "no" if not listed[2].solved else "yes"]
+    with RunLock(busy):  # a live writer, as train and resume are
+        listed = list_runs(base)
+        assert main(["runs", str(base)]) == 0
+    assert [f.path.name for f in listed] == ["old", "crashed", "busy", "done"]
+    assert [f.verdict for f in listed] == ["unfinished", "unfinished", "in progress", "no" if not listed[3].solved else "yes"]
     assert listed[0].heldout_mean is None and listed[0].generations == 3
-    assert main(["runs", str(base)]) == 0
     out = capsys.readouterr().out
     assert re.search(r"^old .* unfinished ", out, re.M) and re.search(r"^busy .* in progress ", out, re.M)
+    assert re.search(r"^crashed .* unfinished ", out, re.M)
+    with RunLock(done):  # a resume extending a finished run is in progress, summary or not
+        assert run_facts(done).status == "in progress"
+    assert run_facts(done).status == "finished" and run_facts(busy).status == "unfinished"
 
 
 def test_ggp_runs_shows_a_run_it_cannot_read_and_a_run_without_generations(runs, tmp_path, capsys):

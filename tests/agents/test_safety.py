@@ -18,6 +18,7 @@ from pathlib import Path
 import pytest
 
 from ggp_agents import resume, train
+from ggp_agents.reports.listing import run_facts
 from ggp_agents.training.files import RunFileWarning
 
 TIMING = ("evals_per_s", "steps_per_s", "seconds", "elapsed")
@@ -85,6 +86,7 @@ def test_a_second_writer_on_a_run_directory_is_refused_naming_the_holders_pid(tm
     try:
         wait_for_rows(proc, tmp_path / "run/log.jsonl", 4)
         rows_before = len(read_log(tmp_path / "run"))
+        assert run_facts(tmp_path / "run").status == "in progress"  # `ggp runs` sees the live writer's lock
         with pytest.raises(OSError, match=rf"in use by another ggp train or resume \(pid {proc.pid} "):
             resume(tmp_path / "run", generations=rows_before + 2)
         assert len(read_log(tmp_path / "run")) >= rows_before  # the refused writer deleted nothing
@@ -102,6 +104,7 @@ def test_a_lock_left_by_a_killed_writer_is_no_lock(tmp_path):
     proc.kill()  # SIGKILL: no handler runs, the lock file stays behind
     proc.communicate(timeout=TIMEOUT)
     assert (tmp_path / "run/run.lock").exists()
+    assert run_facts(tmp_path / "run").status == "unfinished"  # for `ggp runs` too, a lock nobody holds is none
     result = resume(tmp_path / "run", generations=4)  # the kernel dropped the flock with the process
     assert result.generations == 4
     assert not (tmp_path / "run/run.lock").exists()
