@@ -37,7 +37,7 @@ from ggp_agents import __version__
 from ggp_agents.allowed_imports import check_env_id
 from ggp_agents.config import atomic_write_text, read_json_object, strict_dumps
 from ggp_agents.envs import make_env
-from ggp_agents.evaluation.serial import evaluate_candidate
+from ggp_agents.evaluation.serial import RetryingEnv, evaluate_candidate
 from ggp_agents.network import Network
 from ggp_agents.spaces import SpaceAdapter
 
@@ -114,14 +114,18 @@ class Champion:
         return lambda obs: decode(network.activate(encode(obs), state))
 
     def evaluate(self, episodes: int = 10, seed: int = 0, fitness_key: str | None = "default") -> list[float]:
-        """Fitness of one episode per seed ``seed, seed+1, ...`` (the training fitness_key by default)."""
+        """Fitness of one episode per seed ``seed, seed+1, ...`` (the training fitness_key by default).
+
+        An episode that raises is played once more on a fresh env, as in training
+        (:class:`~ggp_agents.evaluation.serial.RetryingEnv`), then reported."""
         if fitness_key == "default":
             fitness_key = (self.data.get("heldout") or {}).get("fitness_key")
-        env, adapter = self.make_env()
+        runner = RetryingEnv(self.make_env)
         try:
-            return [evaluate_candidate(env, adapter, self.network, [seed + i], fitness_key)[0] for i in range(episodes)]
+            return [runner.run(f"episode {i + 1} (seed {seed + i}) on {self.env_id}", evaluate_candidate, self.network, [seed + i],
+                               fitness_key)[0] for i in range(episodes)]
         finally:
-            env.close()
+            runner.close()
 
 
 def load_champion(path: str | os.PathLike) -> Champion:

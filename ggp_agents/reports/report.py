@@ -38,7 +38,7 @@ import numpy as np
 
 from ggp_agents.champion import Champion, load_champion
 from ggp_agents.config import atomic_write_text, read_json_object
-from ggp_agents.evaluation.serial import evaluate_candidate
+from ggp_agents.evaluation.serial import RetryingEnv, evaluate_candidate
 from ggp_agents.reports._format import CSS, column, duration, figure, generation_axis, integer_axis, md_cell, number, save_figure
 from ggp_agents.reports.drawing import draw_network, network_graph
 from ggp_agents.reports.record import record, render_modes
@@ -130,12 +130,13 @@ def heldout(run: Run, episodes: int | None) -> dict | None:
         return {"episodes": n, "mean": saved.get("mean"), "std": saved.get("std"), "measured": False} if n else None
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"invalid heldout_episodes={episodes!r}: expected an integer >= 1 (or None for champion.json's numbers)")
-    env, adapter = run.champion.make_env()
+    runner = RetryingEnv(run.champion.make_env)  # as training does: a failing episode is played once more on a fresh env
     try:
         key = saved.get("fitness_key", run.config["train"].get("fitness_key"))
-        f = [evaluate_candidate(env, adapter, run.champion.network, [s], key)[0] for s in heldout_seeds(int(run.config["train"]["seed"]), episodes)]
+        f = [runner.run(f"the champion's held-out episode on {run.champion.env_id} (seed {s})", evaluate_candidate, run.champion.network,
+                        [s], key)[0] for s in heldout_seeds(int(run.config["train"]["seed"]), episodes)]
     finally:
-        env.close()
+        runner.close()
     return {"episodes": episodes, "mean": float(np.mean(f)), "std": float(np.std(f)), "measured": True}
 
 
