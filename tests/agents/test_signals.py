@@ -100,7 +100,7 @@ def stop_after_first_checkpoint(tmp_path: Path, backend: str, sig: int) -> tuple
     return subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr), started
 
 
-@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
 def test_a_signal_stops_a_process_backend_run_quietly_and_reaps_its_workers(tmp_path, sig, code):
     result, started = stop_after_first_checkpoint(tmp_path, "process", sig)
     assert result.returncode == code, result.stderr
