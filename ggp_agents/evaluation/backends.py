@@ -11,6 +11,8 @@ A backend evaluates a generation (:class:`Backend`):
 - inside a :func:`~ggp_agents.evaluation.core.time_budget` whose deadline passes, ``evaluate``
   stops between two env steps (or stops its busy workers) and raises
   :class:`~ggp_agents.evaluation.core.OutOfTime`; the backend stays usable and exact;
+- ``retries``: how many evaluations it tried again since it was made (a failure met and
+  retried counts one, on every backend: the trainer logs each generation's count);
 - ``close()``: release envs and workers; calling it again does nothing.
 
 A backend may keep state of its own (self-play's hall of fame): then it also has
@@ -59,6 +61,7 @@ class Backend(Protocol):
     """What every backend offers (see the module docstring)."""
 
     name: str
+    retries: int
 
     def evaluate(self, networks: list[Network], seeds: list[int]) -> EvalResult: ...
 

@@ -31,6 +31,11 @@ run's time budget (:func:`~ggp_agents.evaluation.core.time_budget`) the main pro
 longer than the budget: past it the busy workers are stopped (Ray: replaced) and
 :class:`~ggp_agents.evaluation.core.OutOfTime` is raised.
 
+``retries`` counts what was tried again since the backend was made: an evaluation a worker
+retried on a fresh env (as the serial and batched backends count theirs) and a chunk whose worker
+was lost (one retry, however many candidates it held), so a run that meets one failure counts
+one retry on every backend.
+
 >>> from ggp_agents.evaluation.backends import make_backend              # doctest: +SKIP
 >>> from ggp_agents.evaluation.core import EnvTask                         # doctest: +SKIP
 >>> backend = make_backend("process", EnvTask("CartPole-v1"), workers=2)   # doctest: +SKIP
@@ -55,6 +60,7 @@ import math
 import multiprocessing
 import os
 import signal
+import threading
 import time
 import weakref
 from collections import deque
@@ -136,7 +142,8 @@ class Evaluator:
     failure there, :class:`SerialBackend`'s candidate loop retries the chunk and names the
     candidate that fails (and if that loop succeeds, the worker stops batching: its env is one
     the batched backend cannot run). :meth:`evaluate` returns a tagged reply rather than raising, so a
-    failure crosses the process boundary as plain data: ``("ok", fitnesses, steps)``,
+    failure crosses the process boundary as plain data: ``("ok", fitnesses, steps, retries)``
+    (``retries``: the evaluations the path that gave the fitnesses tried again),
     ``("key_error", message)`` (a missing ``fitness_key``: a setting to fix, not retried, as in
     SerialBackend) or ``("failed", message)``.
     """
@@ -168,13 +175,14 @@ class Evaluator:
         batched_failed = False
         if self.batched is not None and networks:
             try:  # bit-identical to the serial loop; on any failure that loop retries and reports
+                before = self.batched.retries
                 result = self.batched.evaluate(networks, seeds)
-                return "ok", result.fitnesses.tolist(), result.steps
+                return "ok", result.fitnesses.tolist(), result.steps, self.batched.retries - before
             except FitnessKeyError as e:
                 return "key_error", e.args[0] if e.args else repr(e)
             except Exception:
                 batched_failed = True
-        fitnesses, steps = [], 0
+        fitnesses, steps, before = [], 0, self.serial.retries
         try:
             for index, net in zip(indices, networks):
                 result = self.serial.evaluate([net], seeds, start=index)
@@ -187,7 +195,7 @@ class Evaluator:
         if batched_failed:  # the serial loop did what the batched pass could not: drop the latter
             self.batched.close()
             self.batched = None
-        return "ok", fitnesses, steps
+        return "ok", fitnesses, steps, self.serial.retries - before
 
     def close(self) -> None:
         if self.batched is not None:
@@ -203,21 +211,43 @@ def raise_reply(reply: tuple) -> None:
 
 
 # --------------------------------------------------------------------------- process pool
-def _worker_main(conn, task: EnvTask) -> None:
-    """A pool worker: build the env, say ``("ready", error)``, then evaluate chunks until ``None`` or EOF."""
+def _watch_main(alive) -> None:
+    """End this worker once the main process is gone: a daemon thread waits on ``alive``, a pipe
+    the main process never writes to, whose end there closes when it stops, however it stops. A
+    worker notices a main process that stopped by reading EOF on its own pipe, but not one killed
+    (SIGKILL) while the worker is busy in a long or hung step, and the forkserver outlives its
+    workers: without this, both would be left running."""
+
+    def watch():
+        try:
+            alive.recv_bytes()
+        except (EOFError, OSError):
+            pass
+        os._exit(0)
+
+    threading.Thread(target=watch, name="ggp-watch-main", daemon=True).start()
+
+
+def _worker_main(conn, task: EnvTask, alive=None) -> None:
+    """A pool worker: build the env, say ``("ready", error)``, then evaluate chunks until ``None`` or EOF.
+
+    If the main process is gone (stopped by a signal while this worker started or evaluated), the
+    worker ends quietly: there is no one to answer, and a traceback would only clutter the terminal.
+    """
+    if alive is not None:
+        _watch_main(alive)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's: it checkpoints
     evaluator = Evaluator(task)
     try:
         conn.send(("ready", evaluator.error))
         while True:
-            try:
-                job = conn.recv()
-            except (EOFError, OSError):
-                break
+            job = conn.recv()
             if job is None:
                 break
             indices, networks, seeds = job
             conn.send(("done", indices[0], evaluator.evaluate(indices, networks, seeds)))
+    except (EOFError, OSError):  # the main process closed the pipe or is gone
+        pass
     finally:
         evaluator.close()
 
@@ -227,9 +257,11 @@ class _Worker:
 
     def __init__(self, ctx, task: EnvTask):
         self.conn, child = ctx.Pipe()
-        self.process = ctx.Process(target=_worker_main, args=(child, task), name="ggp-eval-worker", daemon=True)
+        alive, self._alive = ctx.Pipe(duplex=False)  # never written: the worker's EOF when this process is gone
+        self.process = ctx.Process(target=_worker_main, args=(child, task, alive), name="ggp-eval-worker", daemon=True)
         self.process.start()
         child.close()
+        alive.close()
         self.job: tuple | None = None
         self.deadline = math.inf  # when the job's time is up (ProcessBackend's timeout)
         self.ready = False  # it has built its env (or failed to) and said so
@@ -240,6 +272,7 @@ class _Worker:
             self.process.kill()
         self.process.join()
         self.conn.close()
+        self._alive.close()
         return self.process.exitcode
 
 
@@ -284,6 +317,7 @@ class ProcessBackend:
             self._ctx.set_forkserver_preload(["ggp_agents.evaluation.parallel", "ggp_envs"])
         self._per_worker = chunks_per_worker(task)
         self._workers: list[_Worker | None] = [None] * self.workers
+        self.retries = 0  # evaluations tried again (in a worker, or a chunk whose worker was lost) since the backend was made
         self._finalizer = weakref.finalize(self, _shutdown_workers, self._workers)
         self._start_missing()
 
@@ -342,6 +376,7 @@ class ProcessBackend:
                         raise_reply(reply)
                     fitnesses[list(indices)] = reply[1]
                     steps += reply[2]
+                    self.retries += reply[3]
         finally:
             # after an error, Ctrl-C or the time budget's end, the workers still busy are stopped (and restarted by the
             # next evaluate), so no stale answer can reach a later generation
@@ -382,6 +417,7 @@ class ProcessBackend:
         if retry:
             hint = "; a step that never returns (or a far too small timeout) does this" if timed_out else ""
             raise EvaluationError(f"evaluating candidate {indices[0]} on {self.task.env_id} failed twice: its worker process {what}{hint}")
+        self.retries += 1
         pending.extendleft(((c,), True) for c in reversed(indices))
 
     def close(self) -> None:

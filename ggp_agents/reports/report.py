@@ -40,7 +40,7 @@ import numpy as np
 from ggp_agents.champion import Champion, load_champion
 from ggp_agents.config import atomic_write_text, read_json_object
 from ggp_agents.envs import level_set
-from ggp_agents.evaluation.serial import evaluate_candidate
+from ggp_agents.evaluation.serial import RetryingEnv, evaluate_candidate
 from ggp_agents.reports._format import CSS, column, duration, figure, generation_axis, integer_axis, md_cell, number, save_figure
 from ggp_agents.reports.drawing import draw_network, network_graph
 from ggp_agents.reports.record import record, render_modes
@@ -135,14 +135,16 @@ def heldout(run: Run, episodes: int | None) -> dict | None:
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"invalid heldout_episodes={episodes!r}: expected an integer >= 1 (or None for champion.json's numbers)")
     levels = run.champion.data.get("levels") or {}
-    env, adapter = run.champion.make_env(env_kwargs=(levels.get("heldout") or {}).get("env_kwargs"))  # the held-out levels, if any
+    heldout_kwargs = (levels.get("heldout") or {}).get("env_kwargs")  # the held-out levels, if any
+    runner = RetryingEnv(lambda: run.champion.make_env(env_kwargs=heldout_kwargs))  # as training does: a failing episode is played again
     try:
         key = saved.get("fitness_key", run.config["train"].get("fitness_key"))
-        spread = level_set(env) if run.config["train"].get("cover_levels") else None  # the trainer's held-out seeds
+        spread = level_set(runner.env) if run.config["train"].get("cover_levels") else None  # the trainer's held-out seeds
         seeds = SeedStreams(int(run.config["train"]["seed"]), heldout_levels=spread).heldout(episodes)
-        f = [evaluate_candidate(env, adapter, run.champion.network, [s], key)[0] for s in seeds]
+        f = [runner.run(f"the champion's held-out episode on {run.champion.env_id} (seed {s})", evaluate_candidate, run.champion.network,
+                        [s], key)[0] for s in seeds]
     finally:
-        env.close()
+        runner.close()
     return {"episodes": episodes, "mean": float(np.mean(f)), "std": float(np.std(f)), "measured": True}
 
 
@@ -201,6 +203,20 @@ def level_rows(levels: dict | None) -> list[tuple[str, str]]:
     return rows
 
 
+def _retries_row(run: Run) -> list[tuple[str, str]]:
+    """A "Retries" row where the run retried any evaluation (the log's ``retries``, the summary's
+    ``heldout_retries``); none otherwise, nor for a run logged before retries were counted."""
+    def count(x) -> int:
+        return x if isinstance(x, int) and not isinstance(x, bool) and x > 0 else 0
+
+    training = sum(count(r.get("retries")) for r in run.log)
+    heldout = count((run.summary or {}).get("heldout_retries"))
+    if not training and not heldout:
+        return []
+    where = f"{number(training)} in training" + (f", {number(heldout)} in the held-out run" if heldout else "")
+    return [("Retries", f"{number(training + heldout)} ({where}: evaluations that raised and were played again on a fresh env)")]
+
+
 def summary_rows(run: Run, held: dict | None) -> list[tuple[str, str]]:
     """The summary table as (label, value) pairs."""
     train, last = run.config["train"], run.log[-1]
@@ -226,6 +242,7 @@ def summary_rows(run: Run, held: dict | None) -> list[tuple[str, str]]:
         ("Generations", number(generations)),
         ("Evaluations", number(evaluations)),
         ("Env steps", number(env_steps)),
+        *_retries_row(run),
         ("Wall time", duration(elapsed)),
         ("Stopped by", _stopped_by(s, train)),
         ("Best training fitness", number(best)),

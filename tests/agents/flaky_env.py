@@ -38,13 +38,15 @@ class FlakyEnv(gym.Env):
         length: steps per episode.
         delay, slow_seeds: every step of an episode reset with a seed in ``slow_seeds`` sleeps
             ``delay`` seconds (a slow env: a lower bound on an evaluation's time).
+        make_delay: seconds the env takes to be made (a worker slow to start).
     """
 
-    def __init__(self, failure: str = "none", once: str | None = None, length: int = 5, delay: float = 0.0, slow_seeds=()):
+    def __init__(self, failure: str = "none", once: str | None = None, length: int = 5, delay: float = 0.0, slow_seeds=(), make_delay: float = 0.0):
         if failure not in ("none", "raise", "exit", "hang", "exit_on_make"):
             raise ValueError(f"invalid failure={failure!r}: expected 'none', 'raise', 'exit', 'hang' or 'exit_on_make'")
         if failure == "exit_on_make":
             os._exit(4)
+        time.sleep(make_delay)
         self.failure, self.once, self.length = failure, once, length
         self.delay, self.slow_seeds, self._slow = float(delay), {int(s) for s in slow_seeds}, False
         self.observation_space = spaces.Box(0.0, 1.0, (1,), dtype=np.float64)

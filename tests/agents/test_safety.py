@@ -18,6 +18,7 @@ from pathlib import Path
 import pytest
 
 from ggp_agents import resume, train
+from ggp_agents.reports.listing import run_facts
 from ggp_agents.training.files import RunFileWarning
 
 TIMING = ("evals_per_s", "steps_per_s", "seconds", "elapsed")
@@ -85,6 +86,7 @@ def test_a_second_writer_on_a_run_directory_is_refused_naming_the_holders_pid(tm
     try:
         wait_for_rows(proc, tmp_path / "run/log.jsonl", 4)
         rows_before = len(read_log(tmp_path / "run"))
+        assert run_facts(tmp_path / "run").status == "in progress"  # `ggp runs` sees the live writer's lock
         with pytest.raises(OSError, match=rf"in use by another ggp train or resume \(pid {proc.pid} "):
             resume(tmp_path / "run", generations=rows_before + 2)
         assert len(read_log(tmp_path / "run")) >= rows_before  # the refused writer deleted nothing
@@ -102,6 +104,7 @@ def test_a_lock_left_by_a_killed_writer_is_no_lock(tmp_path):
     proc.kill()  # SIGKILL: no handler runs, the lock file stays behind
     proc.communicate(timeout=TIMEOUT)
     assert (tmp_path / "run/run.lock").exists()
+    assert run_facts(tmp_path / "run").status == "unfinished"  # for `ggp runs` too, a lock nobody holds is none
     result = resume(tmp_path / "run", generations=4)  # the kernel dropped the flock with the process
     assert result.generations == 4
     assert not (tmp_path / "run/run.lock").exists()
@@ -401,6 +404,23 @@ def test_the_champion_is_saved_before_the_held_out_run(tmp_path, failing_heldout
         train(SIGNAL_ID, "neat", pop_size=10, generations=2, episodes=1, heldout_episodes=2, out=tmp_path / "run")
     champion = load_champion(tmp_path / "run")
     assert champion.data["generation"] == 2 and champion.data["heldout"]["mean"] is None
+
+
+@pytest.mark.parametrize("always", [False, True])
+def test_ggp_eval_retries_a_failing_episode_as_training_does(tmp_path, monkeypatch, capsys, always):
+    from ggp_agents.cli import main
+
+    train(SIGNAL_ID, "neat", pop_size=10, generations=1, episodes=1, heldout_episodes=1, out=tmp_path / "run")
+    monkeypatch.setattr(_Signal, "FAIL", {6})
+    monkeypatch.setattr(_Signal, "ALWAYS", always)
+    capsys.readouterr()
+    code = main(["eval", str(tmp_path / "run"), "--episodes", "3", "--seed", "5"])
+    err = capsys.readouterr().err
+    if always:  # the shared retry rule's error, one line, exit 1
+        assert code == 1 and f"ggp: error: episode 2 (seed 6) on {SIGNAL_ID} failed twice" in err and "Traceback" not in err
+    else:
+        assert code == 0
+        assert "ggp: warning: episode 2 (seed 6) raised RuntimeError('flaky env: seed 6'); played again on a fresh env (1 retry)" in err
 
 
 # -------------------------------------------------------------------- signals and exit codes
