@@ -659,12 +659,38 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> T
         checkpoint = files.latest_checkpoint()
         run = _Run(files, meta["env_id"], meta["env_kwargs"], cfg, algo_cfg, progress, selfplay_cfg,
                    meta.get("heldout_env_kwargs") or {})  # none recorded: a run from before level sets, held out on its training env
+        _check_same_levels(meta.get("levels"), run.level_record, where)
         if "fitness_threshold" not in overrides:
             run.threshold = meta.get("fitness_threshold", run.threshold)
         run.restore(checkpoint)
         if overrides:
             run.write_config()
         return run.loop()
+
+
+def _check_same_levels(recorded, now: dict | None, where: Path) -> None:
+    """A ValueError if the levels the env plays now are not the ones config.json recorded when the run
+    started (a level file edited, moved or replaced since): the resumed run would not be the same run.
+    A config.json from before level sets records none, and is not checked."""
+    if not isinstance(recorded, dict):
+        return
+    now = now or {}
+    for part in ("training", "heldout"):
+        before, after = recorded.get(part), now.get(part)
+        if before == after:
+            continue
+        def named(d) -> str:
+            if not isinstance(d, dict):
+                return "no level set"
+            items = d.get("levels")
+            if isinstance(items, list):
+                return "; ".join(f"{i.get('level')!r} sha256 {i.get('sha256')}" if isinstance(i, dict) else repr(i) for i in items)
+            return str(d.get("summary", "?"))
+        raise ValueError(
+            f"{where}: the {part} levels are not the ones this run started with: it recorded {named(before)}, the env now plays "
+            f"{named(after)}. A level file was changed, moved or replaced since, so a resume would not continue the same run: "
+            f"put the run's levels back, or start a new run with `ggp train`"
+        )
 
 
 def _from_file(make, path: Path, field: str):

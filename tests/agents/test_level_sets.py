@@ -114,6 +114,31 @@ def test_hand_made_levels_train_on_a_list_and_hold_out_the_levels_the_user_gives
     assert rows["Training levels"] == "levels 1, 2" and rows["Held-out levels"].startswith("level 3")
 
 
+
+@pytest.mark.parametrize("change", ["edited", "removed"])
+def test_a_level_file_changed_since_the_run_started_is_refused_on_resume(tmp_path, change):
+    from ggp_envs.platformer.level import load_level
+
+    level_file = tmp_path / "mine.txt"
+    level_file.write_text(load_level(1).to_text())
+    run_dir = tmp_path / "run"
+    train("ggp/Platformer-v0", "neat", seed=0, env_kwargs={"level": [str(level_file), 2]}, out=run_dir, **{**TINY, "generations": 1})
+    before = sorted(p.name for p in run_dir.rglob("*"))
+    if change == "edited":  # the same file name, another level: a coin more on the first map row
+        text = load_level(1).to_text().splitlines()
+        row = next(i for i, line in enumerate(text) if set(line) <= set(".XBHP?o^eSF") and "." in line)
+        text[row] = "o" + text[row][1:]
+        level_file.write_text("\n".join(text) + "\n")
+        with pytest.raises(ValueError, match=r"config\.json: the training levels are not the ones this run started with: it recorded "
+                                             rf"'{level_file}' sha256 [0-9a-f]{{16}}; 2 sha256 [0-9a-f]{{16}}, the env now plays"):
+            resume(run_dir, generations=2)
+    else:
+        level_file.unlink()
+        with pytest.raises(ValueError, match=r"there is no file"):
+            resume(run_dir, generations=2)
+    assert sorted(p.name for p in run_dir.rglob("*") if p.name != "run.lock") == [n for n in before if n != "run.lock"]
+    assert len(read_log(run_dir)) == 1  # nothing trained on other levels
+
 def test_a_run_without_heldout_levels_says_it_holds_out_on_its_training_levels(tmp_path):
     result = train("ggp/Platformer-v0", "neat", seed=0, env_kwargs={"level": [1, 2]}, out=tmp_path / "run", **{**TINY, "generations": 1})
     assert result.levels["heldout_on_training_levels"] and result.levels["heldout"]["summary"] == "levels 1, 2"
