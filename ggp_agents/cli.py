@@ -267,6 +267,10 @@ def cmd_train(args) -> int:
     except ValueError as e:
         raise UsageError(str(e)) from None
     settings = _checked_settings(args, _FLAGS)
+    if settings.get("workers") is not None and settings.get("backend") in ("serial", "batched"):
+        raise UsageError(f"argument --workers: workers={settings['workers']} is for the process and ray backends (and auto, which may "
+                         f"choose process); the {settings['backend']} backend evaluates in this process: drop --workers, or "
+                         f"--backend process")
     if args.time_limit is not None and args.generations is None:
         settings["generations"] = None  # a time budget alone: no generation limit
     algorithm = settings.pop("algorithm", "neat")

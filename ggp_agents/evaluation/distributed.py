@@ -70,13 +70,15 @@ class RayBackend:
     down only if this backend started it. The SIGINT and SIGTERM handlers this process had before
     ``ray.init`` are kept (Ray's own would replace them), so a stopped run still checkpoints and
     closes the backend. ``timeout`` as for :class:`ProcessBackend`: a call
-    past it (counted from when the actor could start it) kills and replaces its actor.
+    past it (counted from when the actor could start it; actors are up before they are given work) kills and replaces its actor.
     """
 
     name = "ray"
 
     #: Chunks queued on an actor at once, so it starts the next as soon as one ends.
     IN_FLIGHT = 2
+    #: Seconds an actor may take to start (made, or made again after a failure) before it is an error.
+    STARTUP = 120.0
 
     def __init__(self, task: EnvTask, workers: int | None = None, address: str | None = None, timeout: float | None = None):
         ray = self._ray = _import_ray()
@@ -102,6 +104,7 @@ class RayBackend:
         self._per_worker = chunks_per_worker(task)
         self._actor_class = ray.remote(num_cpus=1, max_restarts=0)(Evaluator)
         self._actors = [self._actor_class.remote(task) for _ in range(self.workers)]
+        self._wait_ready(self._actors)
         self._answered: set[int] = set()  # id() of the actors that have finished a call
         self.retries = 0  # as ProcessBackend's: evaluations an actor retried, and chunks whose actor was lost
         self._closed = False
@@ -183,14 +186,29 @@ class RayBackend:
                 self.retries += reply[3]
         return EvalResult(fitnesses, steps)
 
+    def _wait_ready(self, actors: list) -> None:
+        """Wait until ``actors`` are up (a Ray worker process started, ggp imported, the env made), so
+        that ``timeout`` counts a call's evaluation, not an actor's start: on a busy machine starting
+        one takes seconds. An actor not up within :data:`STARTUP` seconds is an EvaluationError."""
+        ray = self._ray
+        refs = [actor.__ray_ready__.remote() for actor in actors]
+        done, _ = ray.wait(refs, num_returns=len(refs), timeout=self.STARTUP)
+        if len(done) < len(refs):
+            raise EvaluationError(f"a Ray actor for {self.task.env_id} did not start within {self.STARTUP:g} s (making the env may hang)")
+        try:
+            ray.get(done)
+        except ray.exceptions.RayError as e:  # the actor died as it started: its first call reports it
+            del e
+
     def _replace(self, i: int) -> None:
-        """A fresh actor in slot ``i``; calls still queued on the old one fail and are retried."""
+        """A fresh actor in slot ``i``, once it is up; calls still queued on the old one fail and are retried."""
         old, self._actors[i] = self._actors[i], self._actor_class.remote(self.task)
         self._answered.discard(id(old))
         try:
             self._ray.kill(old)
         except Exception:
             pass
+        self._wait_ready([self._actors[i]])
 
     def close(self) -> None:
         """Kill the actors; shut Ray down if this backend started it (idempotent)."""

@@ -70,7 +70,7 @@ from ggp_agents.training.champion_policy import ChampionPolicy, top_candidates
 from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config
 from ggp_agents.training.files import RunFiles
 from ggp_agents.training.levels import RunLevels
-from ggp_agents.training.lock import RunLock
+from ggp_agents.training.lock import LOCK_NAME, RunLock
 
 __all__ = ["NoChampionError", "TrainResult", "resume", "train"]
 
@@ -579,6 +579,9 @@ def train(
         known = ", ".join(f.name for f in dataclasses.fields(TrainConfig) if f.name != "algorithm")
         raise TypeError(f"train() got unknown setting(s) {', '.join(unknown)}; known: {known}")
     cfg = TrainConfig.from_dict({**settings, "algorithm": algorithm})
+    if cfg.workers is not None and cfg.backend in ("serial", "batched"):  # (resume takes an old run's setting as it was)
+        raise ValueError(f"workers={cfg.workers} is for the process and ray backends (and auto, which may choose process); the "
+                         f"{cfg.backend} backend evaluates in this process: leave workers unset, or choose backend='process'")
     algo_cfg = algorithm_config(cfg.algorithm, config, pop_size)
     env_kwargs = _as_written(dict(env_kwargs or {}))
     if heldout_env_kwargs is not None:
@@ -605,7 +608,18 @@ def _as_written(env_kwargs: dict) -> dict:
 
 
 def _refuse_existing(run_dir: Path) -> None:
+    """A run directory must be new or empty: a FileExistsError for one holding a run (or what is left
+    of one), a file, or a directory with other things in it (config.json, log.jsonl and the rest
+    would be written among, or over, someone else's files)."""
+    if run_dir.exists() and not run_dir.is_dir():
+        raise FileExistsError(f"{run_dir} is a file, not a directory: choose a new directory with --out (out=)")
     if not (run_dir / "config.json").exists():
+        others = sorted(p.name for p in run_dir.iterdir() if p.name != LOCK_NAME) if run_dir.is_dir() else []
+        if others:
+            shown = ", ".join(repr(n) for n in others[:3]) + (f" and {len(others) - 3} more" if len(others) > 3 else "")
+            raise FileExistsError(f"{run_dir} is not empty ({shown}) and holds no ggp run: a run writes config.json, log.jsonl, "
+                                  f"summary.json, champion.json and checkpoints/ into its directory, so choose a new or empty one "
+                                  f"with --out (out=)")
         return
     if not any((run_dir / "checkpoints").glob("checkpoint-*.json")):
         raise FileExistsError(f"{run_dir} holds a config.json but no checkpoint (the run stopped before it wrote one): there is "

@@ -148,7 +148,8 @@ TIMING = {"seconds", "elapsed", "evals_per_s", "steps_per_s"}
 
 def _run(tmp_path: Path, name: str) -> tuple[list[dict], dict]:
     out = tmp_path / name
-    train("CartPole-v1", "neat", pop_size=20, generations=3, heldout_episodes=2, backend=name, workers=WORKERS, out=out)
+    train("CartPole-v1", "neat", pop_size=20, generations=3, heldout_episodes=2, backend=name,
+          workers=None if name in ("serial", "batched") else WORKERS, out=out)
     rows = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()]
     champion = json.loads((out / "champion.json").read_text())
     return [{k: v for k, v in row.items() if k not in TIMING} for row in rows], champion

@@ -166,7 +166,8 @@ def test_a_level_set_run_is_the_same_on_every_backend(generated_run, tmp_path):
     reference = figures(generated_run)
     for backend in ("serial", "process"):
         run_dir = tmp_path / backend
-        train(GEN, "neat", seed=1, env_kwargs={"num_levels": 4}, out=run_dir, backend=backend, workers=2, **TINY)
+        train(GEN, "neat", seed=1, env_kwargs={"num_levels": 4}, out=run_dir, backend=backend,
+              workers=None if backend == "serial" else 2, **TINY)
         assert figures(run_dir) == reference, backend
 
 

@@ -530,3 +530,37 @@ def test_numpy_values_in_env_kwargs_are_written_as_json_numbers(tmp_path):
     train(SIGNAL_ID, "neat", env_kwargs={"reward": np.float32(0.5)}, pop_size=10, generations=1, episodes=1, heldout_episodes=1,
           out=tmp_path / "run")  # fmt: skip
     assert json.loads((tmp_path / "run/config.json").read_text())["env_kwargs"] == {"reward": 0.5}
+
+
+# ------------------------------------------------------------------ where a run may write
+def test_a_run_directory_must_be_new_or_empty_so_no_one_elses_files_are_written_over(tmp_path):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "config.json").write_text("{}")  # not a run's: someone else's file of the same name...
+    (mine / "checkpoints").mkdir()
+    for name in ("notes.txt", "data.csv"):
+        (mine / name).write_text("keep me")
+    before = {p.name: p.read_bytes() for p in mine.rglob("*") if p.is_file()}
+    with pytest.raises(FileExistsError, match="holds a config.json but no checkpoint"):
+        train("CartPole-v1", "neat", pop_size=6, generations=1, heldout_episodes=0, out=mine)
+    (mine / "config.json").unlink()
+    with pytest.raises(FileExistsError, match=r"is not empty \('checkpoints', 'data.csv', 'notes.txt'\) and holds no ggp run"):
+        train("CartPole-v1", "neat", pop_size=6, generations=1, heldout_episodes=0, out=mine)
+    assert {p.name: p.read_bytes() for p in mine.rglob("*") if p.is_file()} == {k: v for k, v in before.items() if k != "config.json"}
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    with pytest.raises(FileExistsError, match="is a file, not a directory"):
+        train("CartPole-v1", "neat", pop_size=6, generations=1, heldout_episodes=0, out=a_file)
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert train("CartPole-v1", "neat", pop_size=6, generations=1, heldout_episodes=0, out=empty).run_dir == empty
+
+
+@pytest.mark.parametrize("backend", ["serial", "batched"])
+def test_workers_with_a_backend_that_has_none_is_refused_naming_the_ones_that_do(tmp_path, backend):
+    with pytest.raises(ValueError, match=rf"workers=2 is for the process and ray backends .* the {backend} backend evaluates in this process"):
+        train("CartPole-v1", "neat", pop_size=6, generations=1, backend=backend, workers=2, out=tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+    result = subprocess.run([sys.executable, "-m", "ggp_agents", "train", "CartPole-v1", "--backend", backend, "--workers", "2",
+                             "--out", str(tmp_path / "cli")], capture_output=True, text=True)
+    assert result.returncode == 2 and "Traceback" not in result.stderr and "workers=2 is for the process and ray" in result.stderr
