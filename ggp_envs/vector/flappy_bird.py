@@ -20,6 +20,7 @@ from ggp_envs.flappy_bird import (
     WIDTH,
     FlappyBirdEnv,
 )
+from ggp_envs import compiled
 from ggp_envs.vector._base import GameVectorEnv, UniformStreams, default_max_steps
 
 __all__ = ["FlappyBirdVectorEnv"]
@@ -116,6 +117,9 @@ class FlappyBirdVectorEnv(GameVectorEnv):
         # pipes). Returned as a transposed copy, (num_envs, 8) in Fortran order, as CartPole's.
         self._obs = np.zeros((8, n), dtype=np.float32)
         self._dx2_row = np.empty(n)
+        # The step and the observation as compiled kernels (ggp_envs.compiled), the same floats as the numpy code below.
+        self._kernels = (compiled.kernel(_advance_kernel), compiled.kernel(_observe_kernel)) if compiled.ENABLED else None
+        self._passed = np.empty(n, dtype=np.intp)
 
     # -------------------------------------------------------------------- rules
     def _tabulate(self, b):
@@ -155,6 +159,18 @@ class FlappyBirdVectorEnv(GameVectorEnv):
         s.ensure(idx, self._n_pipes)  # room for the next reset or pass
 
     def _advance(self, actions, idx):
+        if self._kernels is not None:
+            s = self._streams
+            reward, dead, passed = np.empty(self.num_envs), np.empty(self.num_envs, dtype=np.bool_), self._passed
+            n = self._kernels[0](
+                self._state, self._pipes, self._score, self._obs, self._needs_reset, s.cur, s.row, self._table_flat, s.size,
+                self._n_pipes, self._gravity, self._flap, self._speed, self._spacing, actions, reward, dead, passed,
+            )
+            if n:
+                s.ensure(passed[:n], self._n_pipes)  # room for the next reset or pass, as _new_pipes
+            if idx.size:
+                self._reset_envs(idx)
+            return reward, dead, None
         y, vy, x = self._state
         # Bird: a flap sets the velocity, otherwise gravity accelerates the fall up to MAX_FALL.
         vy += self._gravity
@@ -193,6 +209,9 @@ class FlappyBirdVectorEnv(GameVectorEnv):
 
     def _observe(self):
         o = self._obs
+        if self._kernels is not None:
+            self._kernels[1](self._state, o, self._dx2)
+            return o.copy().T
         # bird_y, bird_vy and pipe1_dx as the single env computes them: (value - offset) / scale
         v = self._state - _OBS_OFFSET
         v /= _OBS_SCALE
@@ -221,6 +240,62 @@ class FlappyBirdVectorEnv(GameVectorEnv):
             frame=int(self._elapsed[i]),
             np_random=None if env is self.template else s.generator_at(i),  # drawing needs no generator
         )
+
+
+def _advance_kernel(state, pipes, score, obs, needs_reset, cur, row, table, size, n_pipes, gravity, flap, speed, spacing,
+                    actions, reward, dead, passed):
+    """:meth:`FlappyBirdVectorEnv._advance`'s numpy code, sub-env by sub-env (compiled by ggp_envs.compiled):
+    the same operations in the same order. The passes' pipes are looked up here; the indices of the
+    sub-envs that passed go to ``passed``, their count is returned (the caller tops their draws up)."""
+    n_passed = 0
+    for i in range(state.shape[1]):
+        vy = state[1, i] + gravity
+        if vy > MAX_FALL:
+            vy = MAX_FALL
+        if actions[i] != 0:
+            vy = flap
+        y = state[0, i] + vy
+        x = state[2, i] - speed
+        overlap = x >= PIPE_TOUCH_X and x < BIRD_RIGHT
+        bottom = y + BIRD_R
+        ceiling = pipes[i, 0] if overlap else 0.0
+        d = y - BIRD_R <= ceiling or bottom >= GROUND_Y or (bottom >= pipes[i, 1] and overlap)
+        r = DEATH_REWARD if d else ALIVE_REWARD
+        if x < PIPE_TOUCH_X and not d and not needs_reset[i]:
+            score[i] += 1
+            x += spacing
+            r = ALIVE_REWARD + PIPE_REWARD
+            cur[i] += 1
+            k = row[i] * size + (cur[i] - n_pipes)
+            pipes[i, 0] = table[k, 0]
+            pipes[i, 1] = table[k, 1]
+            obs[3, i] = table[k, 2]
+            obs[4, i] = table[k, 3]
+            obs[6, i] = table[k, 4]
+            obs[7, i] = table[k, 5]
+            passed[n_passed] = i
+            n_passed += 1
+        state[0, i] = y
+        state[1, i] = vy
+        state[2, i] = x
+        reward[i] = r
+        dead[i] = d
+    return n_passed
+
+
+def _observe_kernel(state, obs, dx2):
+    """:meth:`FlappyBirdVectorEnv._observe`'s numpy code for the state rows, sub-env by sub-env (compiled)."""
+    for i in range(state.shape[1]):
+        y = (state[0, i] - 0.0) / GROUND_Y
+        vy = (state[1, i] - 0.0) / VELOCITY_SCALE
+        dx1 = (state[2, i] - BIRD_X) / WIDTH
+        d2 = dx1 + dx2
+        obs[5, i] = d2 if d2 <= 1.0 else 1.0
+        y = y if y >= 0.0 else 0.0
+        vy = vy if vy >= -1.0 else -1.0
+        obs[0, i] = y if y <= 1.0 else 1.0
+        obs[1, i] = vy if vy <= 1.0 else 1.0
+        obs[2, i] = dx1 if dx1 <= 1.0 else 1.0
 
 
 _START = np.array([START_Y, 0.0, float(FIRST_PIPE_X)])

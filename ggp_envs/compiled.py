@@ -1,0 +1,39 @@
+"""Optional compiled kernels (numba), and the switch that turns them off.
+
+Some hot loops (a batched game's step, a batched network's weighted sums) cost far more in numpy's
+per-call overhead than in arithmetic when the arrays are small. Where numba is installed (the
+``ggp`` package depends on it on the platforms it has wheels for), those loops run as numba
+kernels; without it, the same numpy code as before runs. Both give the same floats, bit for bit:
+a kernel does only ``+ - * /``, comparisons and float64 -> float32 casts, each rounded once
+and in the numpy code's order (no ``fastmath``, so no fused multiply-adds and no reordering),
+and never computes a transcendental function (numpy's ``tanh`` and ``exp`` on arrays are SIMD
+code that differs from libm's, which numba would call). The tests run every such path with the
+kernels on and off.
+
+:func:`kernel` compiles a function the first time it is asked for (numba is imported only then),
+caching the machine code on disk (``cache=True``: a later process loads it in milliseconds).
+:data:`ENABLED` says whether kernels are used: False without numba or with the environment
+variable ``GGP_NUMBA=0``; tests and benchmarks may set it (objects read it when they are made).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+
+__all__ = ["ENABLED", "kernel"]
+
+#: Whether objects made from now on use compiled kernels (see the module docstring).
+ENABLED = importlib.util.find_spec("numba") is not None and os.environ.get("GGP_NUMBA", "1") != "0"
+
+_compiled: dict = {}  # function -> its numba dispatcher
+
+
+def kernel(fn):
+    """``fn`` compiled by ``numba.njit(cache=True)`` (made once per process; numba needed)."""
+    dispatcher = _compiled.get(fn)
+    if dispatcher is None:
+        import numba
+
+        dispatcher = _compiled[fn] = numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+    return dispatcher
