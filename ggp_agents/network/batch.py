@@ -6,6 +6,7 @@ import numpy as np
 
 from ggp_agents.network.activations import ACTIVATIONS
 from ggp_agents.network.single import Network
+from ggp_envs import compiled
 
 __all__ = ["NetworkBatch", "NetworkRows", "stack"]
 
@@ -93,6 +94,11 @@ class NetworkBatch:
             self._rcols.append(rows.tolist())
             self._rwt.append(np.ascontiguousarray(r[:, rows, :].transpose(1, 2, 0)))
         self._expanded = {}  # B -> (weights repeated B times along the row axis, term buffers): see _layout
+        # The weighted sums as a compiled kernel (ggp_envs.compiled), the same floats as the numpy code of _forward:
+        # per layer, its columns and recurrent sources as index arrays.
+        self._sums = compiled.kernel(_layer_sums) if compiled.ENABLED else None
+        self._col_index = [np.arange(c.start, c.stop) if isinstance(c, slice) else np.asarray(c, dtype=np.intp) for c in self._cols]
+        self._rcol_index = [np.asarray(c, dtype=np.intp) for c in self._rcols]
 
     def _layout(self, B: int) -> tuple:
         """Per layer for ``B`` inputs per network: the weights repeated B times along the row axis,
@@ -180,6 +186,8 @@ class NetworkBatch:
         weights, rweights, buffers = layout
         R = v.shape[1]
         last = len(self.weights) - 1
+        if self._sums is not None:
+            return self._forward_compiled(v, weights, rweights, buffers, state)
         for l, (start, size, cols, wt, terms) in enumerate(zip(self._starts, self.sizes, self._cols, weights, buffers)):
             if rweights:
                 n_ff = wt.shape[0]
@@ -221,6 +229,51 @@ class NetworkBatch:
                     return ACTIVATIONS[self.output_activation](out)
                 v[start : start + size] = hidden(out)
         raise AssertionError("unreachable")
+
+    def _forward_compiled(self, v, weights, rweights, buffers, state) -> np.ndarray:
+        """:meth:`_forward` with each layer's weighted sums made by one compiled kernel, the activations by numpy."""
+        R = v.shape[1]
+        last = len(self.weights) - 1
+        for l, (start, size, wt, terms) in enumerate(zip(self._starts, self.sizes, weights, buffers)):
+            if rweights:
+                rstate, rcols, rw = state, self._rcol_index[l], rweights[l]
+            else:
+                rstate, rcols, rw = _FEED_FORWARD
+            out = np.empty((size, R)) if l == last else v[start : start + size]
+            self._sums(v, self._col_index[l], wt, terms[0], rstate, rcols, rw, out)
+            if l == last:
+                ACTIVATIONS[self.output_activation](out, out=out)
+                if rweights:
+                    state[:-size] = v[self.n_inputs : start]
+                    state[-size:] = out
+                return out
+            ACTIVATIONS[self.hidden_activation](out, out=out)
+        raise AssertionError("unreachable")
+
+
+def _layer_sums(v, cols, w, bias, rstate, rcols, rw, out):
+    """One layer's sums, compiled (ggp_envs.compiled): ``out[i, j] = bias[i, j]``, then ``+= v[cols[k], j] * w[k, i, j]``
+    for k in order, then ``+= rstate[rcols[k], j] * rw[k, i, j]``: each product and sum rounded once, in the order
+    of the numpy code's ``np.add.reduce`` over the terms (the package docstring)."""
+    n, size, R = w.shape
+    for i in range(size):
+        o = out[i]
+        b = bias[i]
+        for j in range(R):
+            o[j] = b[j]
+        for k in range(n):
+            src = v[cols[k]]
+            wk = w[k, i]
+            for j in range(R):
+                o[j] += src[j] * wk[j]
+        for k in range(rcols.size):
+            src = rstate[rcols[k]]
+            wk = rw[k, i]
+            for j in range(R):
+                o[j] += src[j] * wk[j]
+
+
+_FEED_FORWARD = (np.zeros((1, 1)), np.zeros(0, dtype=np.intp), np.zeros((0, 1, 1)))  # a feed-forward layer's recurrent arguments
 
 
 class NetworkRows:
