@@ -32,6 +32,7 @@ import numpy as np
 
 from ggp_agents.evaluation.core import EvalResult
 from ggp_agents.network import ACTIVATIONS, Network
+from ggp_envs import compiled
 
 __all__ = ["Episodes", "activate_rows", "argmax0", "argmax_list", "lockstep"]
 
@@ -84,6 +85,10 @@ def lockstep(
 # ----------------------------------------------------------------------------- policies
 def argmax0(out: np.ndarray) -> np.ndarray:
     """``out.argmax(axis=0)`` for outputs ``(n_outputs, R)``: the first largest, or the first NaN."""
+    if compiled.ENABLED:
+        index = np.empty(out.shape[1], dtype=np.int64)
+        compiled.kernel(_argmax0_kernel)(out, index)
+        return index
     if out.shape[0] > 8 or np.isnan(out).any():
         return out.argmax(axis=0)
     best, index = out[0], np.zeros(out.shape[1], dtype=np.int64)
@@ -92,6 +97,21 @@ def argmax0(out: np.ndarray) -> np.ndarray:
         index[better] = k
         best = np.maximum(best, out[k])
     return index
+
+
+def _argmax0_kernel(out, index):
+    """:func:`argmax0` compiled (ggp_envs.compiled): per column the first largest, or the first NaN."""
+    for j in range(out.shape[1]):
+        best, at = out[0, j], 0
+        if best == best:
+            for k in range(1, out.shape[0]):
+                x = out[k, j]
+                if x != x:  # NaN
+                    at = k
+                    break
+                if x > best:
+                    best, at = x, k
+        index[j] = at
 
 
 def argmax_list(values: list) -> int:

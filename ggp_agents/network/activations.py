@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ACTIVATIONS", "check_activation"]
+__all__ = ["ACTIVATIONS", "TANH_SIGMOIDS", "check_activation"]
 
 
 # Sigmoids are written through tanh, 1 / (1 + exp(-z)) = (1 + tanh(z / 2)) / 2: the same function,
@@ -44,6 +44,12 @@ ACTIVATIONS = {
     "identity": _identity,
     "clamped": lambda x, out=None: np.clip(x, -1.0, 1.0, out=out),
 }
+
+
+#: The sigmoids written through tanh, by name: the slope ``a`` of ``0.5 + 0.5 * tanh(a * x)``, computed as
+#: above (``x * a``, numpy's ``np.tanh`` in place, ``* 0.5``, ``+ 0.5``). A compiled forward pass does the
+#: multiplications and the addition in its kernels, the same roundings, and leaves only ``np.tanh`` to numpy.
+TANH_SIGMOIDS = {"neat_sigmoid": 2.45, "sigmoid": 0.5}
 
 
 def check_activation(name: str, field_name: str = "activation") -> str:

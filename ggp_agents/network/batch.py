@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ggp_agents.network.activations import ACTIVATIONS
+from ggp_agents.network.activations import ACTIVATIONS, TANH_SIGMOIDS
 from ggp_agents.network.single import Network
 from ggp_envs import compiled
 
@@ -231,30 +231,58 @@ class NetworkBatch:
         raise AssertionError("unreachable")
 
     def _forward_compiled(self, v, weights, rweights, buffers, state) -> np.ndarray:
-        """:meth:`_forward` with each layer's weighted sums made by one compiled kernel, the activations by numpy."""
+        """:meth:`_forward` with each layer's weighted sums made by one compiled kernel, the activations by numpy.
+
+        A sigmoid written through tanh (:data:`~ggp_agents.network.activations.TANH_SIGMOIDS`) is split: the
+        kernel multiplies the sums by the slope, ``np.tanh`` runs in place, and the next layer's kernel
+        finishes those rows (``* 0.5 + 0.5``) before reading them (the output layer's are finished here):
+        the same operations as the numpy activation, one numpy call per layer.
+        """
         R = v.shape[1]
         last = len(self.weights) - 1
+        done = self.n_inputs  # rows of v below which every value is final (the inputs are)
         for l, (start, size, wt, terms) in enumerate(zip(self._starts, self.sizes, weights, buffers)):
             if rweights:
                 rstate, rcols, rw = state, self._rcol_index[l], rweights[l]
             else:
                 rstate, rcols, rw = _FEED_FORWARD
+            name = self.output_activation if l == last else self.hidden_activation
+            slope = TANH_SIGMOIDS.get(name)
             out = np.empty((size, R)) if l == last else v[start : start + size]
-            self._sums(v, self._col_index[l], wt, terms[0], rstate, rcols, rw, out)
+            self._sums(v, done, start, self._col_index[l], wt, terms[0], rstate, rcols, rw, out, slope is not None,
+                       1.0 if slope is None else slope)
+            done = start
+            if slope is None:
+                ACTIVATIONS[name](out, out=out)
+            else:
+                np.tanh(out, out=out)
+                if l == last:
+                    out *= 0.5
+                    out += 0.5
             if l == last:
-                ACTIVATIONS[self.output_activation](out, out=out)
                 if rweights:
                     state[:-size] = v[self.n_inputs : start]
                     state[-size:] = out
                 return out
-            ACTIVATIONS[self.hidden_activation](out, out=out)
+            if slope is None:
+                done = start + size
         raise AssertionError("unreachable")
 
 
-def _layer_sums(v, cols, w, bias, rstate, rcols, rw, out):
-    """One layer's sums, compiled (ggp_envs.compiled): ``out[i, j] = bias[i, j]``, then ``+= v[cols[k], j] * w[k, i, j]``
-    for k in order, then ``+= rstate[rcols[k], j] * rw[k, i, j]``: each product and sum rounded once, in the order
-    of the numpy code's ``np.add.reduce`` over the terms (the package docstring)."""
+def _layer_sums(v, done, start, cols, w, bias, rstate, rcols, rw, out, scaled, slope):
+    """One layer's sums, compiled (ggp_envs.compiled).
+
+    First rows ``done`` to ``start`` of ``v`` (the layers before, tanh values of a tanh sigmoid) are
+    finished: ``* 0.5``, then ``+ 0.5``. Then ``out[i, j] = bias[i, j]``, ``+= v[cols[k], j] * w[k, i, j]``
+    for k in order, then ``+= rstate[rcols[k], j] * rw[k, i, j]``: each product and sum rounded once, in
+    the order of the numpy code's ``np.add.reduce`` over the terms (the package docstring); then, if
+    ``scaled``, ``out *= slope`` (the start of a tanh sigmoid).
+    """
+    R = v.shape[1]
+    for r in range(done, start):
+        row = v[r]
+        for j in range(R):
+            row[j] = row[j] * 0.5 + 0.5
     n, size, R = w.shape
     for i in range(size):
         o = out[i]
@@ -271,6 +299,9 @@ def _layer_sums(v, cols, w, bias, rstate, rcols, rw, out):
             wk = rw[k, i]
             for j in range(R):
                 o[j] += src[j] * wk[j]
+        if scaled:
+            for j in range(R):
+                o[j] *= slope
 
 
 _FEED_FORWARD = (np.zeros((1, 1)), np.zeros(0, dtype=np.intp), np.zeros((0, 1, 1)))  # a feed-forward layer's recurrent arguments

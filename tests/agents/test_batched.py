@@ -20,7 +20,7 @@ from ggp_agents.evaluation import EnvTask, FitnessKeyError, SerialBackend
 from ggp_agents.evaluation.backends import make_backend
 from ggp_agents.evaluation.batched import SLOTS, TAIL, BatchedBackend
 from ggp_agents.neat import NEAT, NEATConfig
-from ggp_agents.network import Network, stack
+from ggp_agents.network import ACTIVATIONS, Network, stack
 from ggp_agents.training import generation_seeds
 
 TIMING = ("evals_per_s", "steps_per_s", "seconds", "elapsed")
@@ -46,7 +46,7 @@ def evolved_populations(algorithm: str, n_inputs: int, n_outputs: int, generatio
 
 # --------------------------------------------------------------- forward passes
 @pytest.mark.parametrize("algorithm", ["neat", "cne"])
-def test_batched_forward_pass_equals_each_networks_activate_bitwise(algorithm):
+def test_batched_forward_pass_equals_each_networks_activate_bitwise(algorithm, kernels):
     rng = np.random.default_rng(1)
     *_, networks = evolved_populations(algorithm, 6, 3, generations=12, pop_size=40)
     if algorithm == "neat":  # padding differs from network to network
@@ -65,7 +65,30 @@ def test_batched_forward_pass_equals_each_networks_activate_bitwise(algorithm):
         np.testing.assert_array_equal(picked[r, 0], networks[p].activate(X[p, 0]))
 
 
-def test_forward_passes_agree_on_zero_weights_and_negative_zero_biases():
+@pytest.mark.parametrize("activation", sorted(ACTIVATIONS))
+def test_every_activation_on_deep_layered_networks_gives_each_networks_own_bits(activation, kernels):
+    # Random layered networks (skip connections, layers of one node, zero columns), large inputs that
+    # saturate the sigmoids, many seeds: the batched pass (compiled or numpy) gives Network.activate's bits.
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+        networks = []
+        for _ in range(7):
+            n_in, sizes, weights, biases = 5, [int(k) for k in rng.integers(1, 4, size=rng.integers(0, 5))] + [3], [], []
+            cols = n_in
+            for size in sizes:
+                w = rng.normal(size=(cols, size)) * rng.choice([0.5, 3.0, 20.0])
+                w[rng.random(w.shape) < 0.4] = 0.0
+                weights.append(w)
+                biases.append(rng.normal(size=size))
+                cols += size
+            networks.append(Network(n_in, 3, tuple(weights), tuple(biases), activation, activation))
+        X = rng.normal(size=(len(networks), 6, 5)) * rng.choice([1.0, 10.0])
+        out = stack(networks).activate(X)
+        for p, net in enumerate(networks):
+            assert out[p].tobytes() == np.stack([net.activate(x) for x in X[p]]).tobytes(), (seed, p)
+
+
+def test_forward_passes_agree_on_zero_weights_and_negative_zero_biases(kernels):
     # -0.0 biases, zero weights and identity activations: where a sum's sign of zero could differ
     w0 = np.array([[0.0, 1.5], [0.0, -2.0]])
     w1 = np.array([[0.0], [0.0], [0.0], [-0.0]])
@@ -123,14 +146,14 @@ def assert_same_evaluations(task: EnvTask, algorithm: str, generations: int = 4,
 
 @pytest.mark.parametrize("algorithm", ["neat", "cne"])
 @pytest.mark.parametrize("env_id", list(ENVS))
-def test_batched_and_serial_backends_give_identical_fitnesses_and_steps(env_id, algorithm):
+def test_batched_and_serial_backends_give_identical_fitnesses_and_steps(env_id, algorithm, kernels):
     backend = assert_same_evaluations(EnvTask(env_id, ENVS[env_id]), algorithm)
     assert backend.vectorized == env_id.startswith("ggp/")
 
 
 @pytest.mark.parametrize("tail", [0, 5, 10**6], ids=["vector-only", "short-tail", "single-envs-only"])
 @pytest.mark.parametrize("env_id", ["ggp/FlappyBird-v0", "ggp/Pong-v0"])
-def test_every_tail_gives_the_serial_fitnesses(tail, env_id):
+def test_every_tail_gives_the_serial_fitnesses(tail, env_id, kernels):
     # A short time limit: episodes are cut on the vector env, after the hand-off and on single envs.
     task = EnvTask(env_id, {"max_episode_steps": 70, **ENVS[env_id]})
     assert_same_evaluations(task, "neat", generations=4, tail=tail)
@@ -190,7 +213,7 @@ def test_envs_without_a_vector_form_queue_their_episodes_on_slots_and_give_the_s
 
 @pytest.mark.parametrize("tail", [0, TAIL])
 @pytest.mark.parametrize("env_id", ["ggp/FlappyBird-v0", "ggp/Pong-v0", "ggp/Snake-v0"])
-def test_time_limits_hit_mid_queue_give_the_serial_fitnesses(env_id, tail, monkeypatch):
+def test_time_limits_hit_mid_queue_give_the_serial_fitnesses(env_id, tail, monkeypatch, kernels):
     # A short time limit cuts episodes in slots that then start the next queued episode; a
     # restarted slot's step count and return start again from 0.
     from ggp_envs.vector import GameVectorEnv
@@ -210,7 +233,7 @@ def test_time_limits_hit_mid_queue_give_the_serial_fitnesses(env_id, tail, monke
     assert cut["mid-queue"] >= 3
 
 
-def test_network_rows_compute_each_rows_network_bitwise_and_follow_assign():
+def test_network_rows_compute_each_rows_network_bitwise_and_follow_assign(kernels):
     from ggp_agents.network import NetworkRows
 
     rng = np.random.default_rng(3)
@@ -239,7 +262,7 @@ def test_plain_time_limit_reads_gym_makes_wrappers_and_refuses_others():
     assert plain_time_limit(gym.wrappers.RecordEpisodeStatistics(gym.make("CartPole-v1"))) == (False, None)
 
 
-def test_argmaxes_are_numpys_argmax_with_ties_and_nans():
+def test_argmaxes_are_numpys_argmax_with_ties_and_nans(kernels):
     from ggp_agents.evaluation.rollout import argmax0, argmax_list
 
     rng = np.random.default_rng(3)
@@ -253,7 +276,7 @@ def test_argmaxes_are_numpys_argmax_with_ties_and_nans():
         assert [argmax_list(column) for column in clean.T.tolist()] == clean.argmax(axis=0).tolist()
 
 
-def test_activate_columns_is_activate_feature_major():
+def test_activate_columns_is_activate_feature_major(kernels):
     rng = np.random.default_rng(2)
     *_, networks = evolved_populations("neat", 5, 2, generations=10, pop_size=30)
     batch = stack(networks)

@@ -83,7 +83,7 @@ def test_the_state_resets_at_each_episode_start(tmp_path):
     env.close()
 
 
-def test_stacked_recurrent_networks_give_each_networks_own_outputs_and_states():
+def test_stacked_recurrent_networks_give_each_networks_own_outputs_and_states(kernels):
     nets = recurrent_population(4, 3)
     assert 0 < sum(n.is_recurrent for n in nets) < len(nets) or all(n.is_recurrent for n in nets)
     batch, rng, B = stack(nets), np.random.default_rng(1), 2

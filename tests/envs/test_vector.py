@@ -86,19 +86,19 @@ def assert_matches_single_envs(env_id, policy, steps, num_envs=5, seed=11, max_e
 
 # ----------------------------------------------------------------------------- parity
 @pytest.mark.parametrize("env_id", IDS)
-def test_random_play_matches_single_envs_exactly(env_id):
+def test_random_play_matches_single_envs_exactly(env_id, kernels):
     counts, _ = assert_matches_single_envs(env_id, random_policy(env_id, 0), 600, **SHORT[env_id])
     assert counts["terminated"] >= 5  # several autoresets happened
 
 
-def test_flappy_bird_scripted_play_with_pipes_passed_and_time_limit_matches_single_envs():
+def test_flappy_bird_scripted_play_with_pipes_passed_and_time_limit_matches_single_envs(kernels):
     counts, vec = assert_matches_single_envs(
         "ggp/FlappyBird-v0", scripted(flappy_heuristic), 900, num_envs=3, max_episode_steps=400
     )
     assert counts["positive"] >= 3 * 10 and counts["truncated"] >= 3
 
 
-def test_flappy_bird_other_physics_matches_single_envs():
+def test_flappy_bird_other_physics_matches_single_envs(kernels):
     kwargs = dict(gap_size=150.0, pipe_spacing=100.0, scroll_speed=7.3, gravity=0.7, flap_strength=6.1)
     counts, _ = assert_matches_single_envs("ggp/FlappyBird-v0", random_policy("ggp/FlappyBird-v0", 1), 500, **kwargs)
     assert counts["terminated"] >= 5
@@ -136,7 +136,7 @@ def test_snake_truncations_match_single_envs(max_episode_steps):
 
 
 @pytest.mark.parametrize("env_id", ["ggp/FlappyBird-v0", "ggp/Snake-v0"])
-def test_like_seeded_sub_envs_match_single_envs_across_refills_and_reseeding(env_id, monkeypatch):
+def test_like_seeded_sub_envs_match_single_envs_across_refills_and_reseeding(env_id, monkeypatch, kernels):
     # Sub-envs given the same seed share one drawn row (seeded once, copied); each must still go
     # on exactly as its own single env, through refills and a second reset with the same seeds.
     monkeypatch.setattr(CLASSES[env_id], "stream_size", 40 if env_id == "ggp/FlappyBird-v0" else 4)
@@ -148,7 +148,7 @@ def test_like_seeded_sub_envs_match_single_envs_across_refills_and_reseeding(env
 
 
 @pytest.mark.parametrize("env_id", ["ggp/FlappyBird-v0", "ggp/Snake-v0"])
-def test_parity_holds_across_refills_of_the_drawn_ahead_numbers(env_id, monkeypatch):
+def test_parity_holds_across_refills_of_the_drawn_ahead_numbers(env_id, monkeypatch, kernels):
     # A tiny look-ahead buffer makes the per-env streams refill every few episodes.
     monkeypatch.setattr(CLASSES[env_id], "stream_size", 40 if env_id == "ggp/FlappyBird-v0" else 4)
     counts, vec = assert_matches_single_envs(env_id, random_policy(env_id, 2), 500, **SHORT[env_id])
