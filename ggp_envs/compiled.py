@@ -12,6 +12,8 @@ kernels on and off.
 
 :func:`kernel` compiles a function the first time it is asked for (numba is imported only then),
 caching the machine code on disk (``cache=True``: a later process loads it in milliseconds).
+:func:`helper` marks a function that kernels call (it stays a plain Python function until a kernel
+that calls it is compiled, when the caller's module name for it is bound to its compiled form).
 :data:`ENABLED` says whether kernels are used: False without numba or with the environment
 variable ``GGP_NUMBA=0``; tests and benchmarks may set it (objects read it when they are made).
 """
@@ -21,7 +23,7 @@ from __future__ import annotations
 import importlib.util
 import os
 
-__all__ = ["ENABLED", "kernel"]
+__all__ = ["ENABLED", "helper", "kernel"]
 
 #: Whether objects made from now on use compiled kernels (see the module docstring).
 ENABLED = importlib.util.find_spec("numba") is not None and os.environ.get("GGP_NUMBA", "1") != "0"
@@ -29,11 +31,22 @@ ENABLED = importlib.util.find_spec("numba") is not None and os.environ.get("GGP_
 _compiled: dict = {}  # function -> its numba dispatcher
 
 
+def helper(fn):
+    """Mark ``fn`` as a function that kernels call (see the module docstring); returns ``fn``."""
+    fn.compiled_helper = True
+    return fn
+
+
 def kernel(fn):
-    """``fn`` compiled by ``numba.njit(cache=True)`` (made once per process; numba needed)."""
+    """``fn`` compiled by ``numba.njit(cache=True)`` (made once per process; numba needed), with the
+    :func:`helper` functions it calls bound to their compiled forms in its module."""
     dispatcher = _compiled.get(fn)
     if dispatcher is None:
         import numba
 
+        names = fn.__globals__
+        for name in fn.__code__.co_names:
+            if getattr(names.get(name), "compiled_helper", False):
+                names[name] = kernel(names[name])
         dispatcher = _compiled[fn] = numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
     return dispatcher

@@ -242,37 +242,53 @@ class FlappyBirdVectorEnv(GameVectorEnv):
         )
 
 
+@compiled.helper
+def bird_step(y, vy, x, lo, hi, flap_pressed, gravity, flap, speed):
+    """One step of one bird, as :meth:`FlappyBirdVectorEnv._advance`'s numpy code computes it (the same
+    operations in the same order), for compiled kernels: ``(y, vy, x, dead)`` after the step from bird
+    height ``y``, velocity ``vy``, next pipe ``x`` and its gap limits ``lo``, ``hi`` (a table row's 0, 1)."""
+    vy = vy + gravity
+    if vy > MAX_FALL:
+        vy = MAX_FALL
+    if flap_pressed:
+        vy = flap
+    y = y + vy
+    x = x - speed
+    overlap = x >= PIPE_TOUCH_X and x < BIRD_RIGHT
+    bottom = y + BIRD_R
+    ceiling = lo if overlap else 0.0
+    dead = y - BIRD_R <= ceiling or bottom >= GROUND_Y or (bottom >= hi and overlap)
+    return y, vy, x, dead
+
+
+@compiled.helper
+def bird_observation(y, vy, x, dx2):
+    """Observation entries 0, 1, 2 and 5 (float64, to be stored as float32) of a bird, as
+    :meth:`FlappyBirdVectorEnv._observe`'s numpy code computes them, for compiled kernels."""
+    y = (y - 0.0) / GROUND_Y
+    vy = (vy - 0.0) / VELOCITY_SCALE
+    dx1 = (x - BIRD_X) / WIDTH
+    d2 = dx1 + dx2
+    y = y if y >= 0.0 else 0.0
+    vy = vy if vy >= -1.0 else -1.0
+    return y if y <= 1.0 else 1.0, vy if vy <= 1.0 else 1.0, dx1 if dx1 <= 1.0 else 1.0, d2 if d2 <= 1.0 else 1.0
+
+
 def _advance_kernel(state, pipes, score, obs, needs_reset, cur, row, table, size, n_pipes, gravity, flap, speed, spacing,
                     actions, reward, dead, passed):
-    """:meth:`FlappyBirdVectorEnv._advance`'s numpy code, sub-env by sub-env (compiled by ggp_envs.compiled):
-    the same operations in the same order. The passes' pipes are looked up here; the indices of the
-    sub-envs that passed go to ``passed``, their count is returned (the caller tops their draws up)."""
+    """:meth:`FlappyBirdVectorEnv._advance`'s numpy code, sub-env by sub-env (compiled by ggp_envs.compiled).
+    The passes' pipes are looked up here; the indices of the sub-envs that passed go to ``passed``, their
+    count is returned (the caller tops their draws up)."""
     n_passed = 0
     for i in range(state.shape[1]):
-        vy = state[1, i] + gravity
-        if vy > MAX_FALL:
-            vy = MAX_FALL
-        if actions[i] != 0:
-            vy = flap
-        y = state[0, i] + vy
-        x = state[2, i] - speed
-        overlap = x >= PIPE_TOUCH_X and x < BIRD_RIGHT
-        bottom = y + BIRD_R
-        ceiling = pipes[i, 0] if overlap else 0.0
-        d = y - BIRD_R <= ceiling or bottom >= GROUND_Y or (bottom >= pipes[i, 1] and overlap)
+        y, vy, x, d = bird_step(state[0, i], state[1, i], state[2, i], pipes[i, 0], pipes[i, 1], actions[i] != 0, gravity, flap, speed)
         r = DEATH_REWARD if d else ALIVE_REWARD
         if x < PIPE_TOUCH_X and not d and not needs_reset[i]:
             score[i] += 1
             x += spacing
             r = ALIVE_REWARD + PIPE_REWARD
             cur[i] += 1
-            k = row[i] * size + (cur[i] - n_pipes)
-            pipes[i, 0] = table[k, 0]
-            pipes[i, 1] = table[k, 1]
-            obs[3, i] = table[k, 2]
-            obs[4, i] = table[k, 3]
-            obs[6, i] = table[k, 4]
-            obs[7, i] = table[k, 5]
+            _next_pipe(pipes, obs, i, table, row[i] * size + (cur[i] - n_pipes))
             passed[n_passed] = i
             n_passed += 1
         state[0, i] = y
@@ -283,19 +299,20 @@ def _advance_kernel(state, pipes, score, obs, needs_reset, cur, row, table, size
     return n_passed
 
 
+@compiled.helper
+def _next_pipe(pipes, obs, i, table, k):
+    pipes[i, 0] = table[k, 0]
+    pipes[i, 1] = table[k, 1]
+    obs[3, i] = table[k, 2]
+    obs[4, i] = table[k, 3]
+    obs[6, i] = table[k, 4]
+    obs[7, i] = table[k, 5]
+
+
 def _observe_kernel(state, obs, dx2):
     """:meth:`FlappyBirdVectorEnv._observe`'s numpy code for the state rows, sub-env by sub-env (compiled)."""
     for i in range(state.shape[1]):
-        y = (state[0, i] - 0.0) / GROUND_Y
-        vy = (state[1, i] - 0.0) / VELOCITY_SCALE
-        dx1 = (state[2, i] - BIRD_X) / WIDTH
-        d2 = dx1 + dx2
-        obs[5, i] = d2 if d2 <= 1.0 else 1.0
-        y = y if y >= 0.0 else 0.0
-        vy = vy if vy >= -1.0 else -1.0
-        obs[0, i] = y if y <= 1.0 else 1.0
-        obs[1, i] = vy if vy <= 1.0 else 1.0
-        obs[2, i] = dx1 if dx1 <= 1.0 else 1.0
+        obs[0, i], obs[1, i], obs[2, i], obs[5, i] = bird_observation(state[0, i], state[1, i], state[2, i], dx2)
 
 
 _START = np.array([START_Y, 0.0, float(FIRST_PIPE_X)])
