@@ -46,7 +46,8 @@ def kernel(fn):
 
         names = fn.__globals__
         for name in fn.__code__.co_names:
-            if getattr(names.get(name), "compiled_helper", False):
+            helper_fn = names.get(name)
+            if getattr(helper_fn, "compiled_helper", False) and not hasattr(helper_fn, "py_func"):  # not compiled yet
                 names[name] = kernel(names[name])
         dispatcher = _compiled[fn] = numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
     return dispatcher

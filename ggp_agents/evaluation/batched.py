@@ -59,6 +59,7 @@ from ggp_agents.envs import exact_vector_class, make_vector_env, plain_time_limi
 from ggp_agents.evaluation.core import EnvTask, EvalResult, EvaluationError, FitnessKeyError, episode_fitness, missing_fitness_key
 from ggp_agents.evaluation.rollout import Episodes, activate_rows, argmax0, argmax_list, lockstep
 from ggp_agents.network import Network, NetworkRows, stack
+from ggp_envs import compiled
 
 __all__ = ["BatchedBackend", "PER_ROW", "SLOTS", "TAIL", "WIDTH"]
 
@@ -177,7 +178,8 @@ class BatchedBackend:
             envs = self._single_envs(gen.N)
             obs = [env.reset(seed=gen.seed_of[r])[0] for env, r in zip(envs, rows)]
             totals, elapsed, states = None, None, None
-        self._run_singles(gen, batch, rows, envs, obs, totals, elapsed, states)
+        if rows:
+            self._run_singles(gen, batch, rows, envs, obs, totals, elapsed, states)
         return gen.result()
 
     def _run_vector(self, gen: Episodes, batch):
@@ -243,8 +245,11 @@ class BatchedBackend:
                         net = batch.select(network_of[episode[computed]])
                         n_computed = n_live
             obs = envs.observation()
-        # the tail: each live slot's episode goes on in a single env given its state (GameVectorEnv.export)
         live = np.flatnonzero(alive)
+        if self._guesses(envs, batch) and live.size:  # the tail in rounds of guessed steps (ggp_agents.evaluation.guess)
+            self._run_guessed(gen, batch, envs, live, episode[live], totals[live])
+            return [], [], [], [], [], None
+        # the tail: each live slot's episode goes on in a single env given its state (GameVectorEnv.export)
         singles = self._single_envs(live.size)
         elapsed = [envs.export(j, env.unwrapped) for env, j in zip(singles, live.tolist())]
         states = None
@@ -252,6 +257,27 @@ class BatchedBackend:
             at = live if computed is None else np.searchsorted(computed, live)
             states = [batch.row_state(S[:, j], p) for j, p in zip(at.tolist(), network_of[episode[live]].tolist())]
         return episode[live].tolist(), singles, list(obs[live]), totals[live].tolist(), elapsed, states
+
+    def _guesses(self, envs, batch) -> bool:
+        """Whether the tail plays in guessed rounds: compiled kernels, a vector env that replays, feed-forward networks."""
+        return compiled.ENABLED and hasattr(envs, "replay") and batch.recurrent is None
+
+    def _run_guessed(self, gen: Episodes, batch, envs, slots: np.ndarray, episodes: np.ndarray, totals: np.ndarray) -> None:
+        from ggp_agents.evaluation.guess import guessed_rounds
+
+        fitness_key = self.task.fitness_key
+
+        def finish(j: int, terminated: bool, truncated: bool) -> None:
+            if fitness_key is None:
+                gen.fitness[episodes[j]] = totals[j]
+                return
+            info = envs.current_info()
+            if fitness_key not in info or not info.get("_" + fitness_key, np.zeros(1, bool))[slots[j]]:
+                raise missing_fitness_key(fitness_key, info, self._where)
+            gen.fitness[episodes[j]] = float(np.asarray(info[fitness_key], dtype=np.float64)[slots[j]])
+
+        net = batch.select(gen.network_of[episodes])
+        gen.steps += guessed_rounds(envs, net, slots, totals, self.adapter.start, finish)
 
     def _run_slots(self, gen: Episodes, batch):
         """Envs without a vector form: play every episode on ``min(N, slots)`` single envs, each

@@ -100,6 +100,27 @@ class NetworkBatch:
         self._col_index = [np.arange(c.start, c.stop) if isinstance(c, slice) else np.asarray(c, dtype=np.intp) for c in self._cols]
         self._rcol_index = [np.asarray(c, dtype=np.intp) for c in self._rcols]
 
+    # Read by compiled callers (ggp_agents.evaluation.guess), feature-major as the forward pass lays them out.
+    @property
+    def layer_starts(self) -> list[int]:
+        """Each layer's first node row (the node values before it are its possible inputs)."""
+        return list(self._starts)
+
+    @property
+    def column_indices(self) -> list[np.ndarray]:
+        """Per layer, the node rows it reads (those with a non-zero weight in some network), increasing."""
+        return list(self._col_index)
+
+    @property
+    def column_weights(self) -> list[np.ndarray]:
+        """Per layer, ``(n_cols, size, P)``: the weight of each column read into each node, per network."""
+        return list(self._wt)
+
+    @property
+    def column_biases(self) -> list[np.ndarray]:
+        """Per layer, ``(size, P)``: each node's bias per network (``-0.0`` made ``+0.0``)."""
+        return list(self._bias0)
+
     def _layout(self, B: int) -> tuple:
         """Per layer for ``B`` inputs per network: the weights repeated B times along the row axis,
         and a buffer for the layer's terms whose first row holds the biases (see :meth:`_forward`)."""

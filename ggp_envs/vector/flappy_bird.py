@@ -221,6 +221,49 @@ class FlappyBirdVectorEnv(GameVectorEnv):
         np.minimum(v, 1.0, out=o[:3])
         return o.copy().T
 
+    # ------------------------------------------------------- compiled callers
+    def kernel_view(self) -> tuple:
+        """The arrays and numbers a compiled caller reads to step birds itself (ggp_agents' batched
+        backend guesses actions ahead with :func:`bird_step` and :func:`bird_observation`); read only.
+
+        ``(state, pipes, obs, cur, row, table, size, n_pipes, gravity, flap, speed, spacing, dx2,
+        elapsed, max_steps)``: ``state`` ``(3, num_envs)`` bird y, velocity and next pipe x;
+        ``pipes`` each sub-env's next gap limits; ``obs`` ``(8, num_envs)`` float32 whose rows 3, 4,
+        6, 7 are the pipes' entries; draw ``cur[i]`` of buffer row ``row[i]``; ``table`` the pipe
+        table, one row per draw (``row * size + draw``); then the game's numbers; ``elapsed`` each
+        episode's steps; ``max_steps`` the time limit (-1 for none).
+        """
+        s = self._streams
+        return (self._state, self._pipes, self._obs, s.cur, s.row, self._table_flat, s.size, self._n_pipes, self._gravity,
+                self._flap, self._speed, self._spacing, self._dx2, self._elapsed,
+                -1 if self.max_episode_steps is None else self.max_episode_steps)
+
+    def replay(self, idx: np.ndarray, actions: np.ndarray, observations: np.ndarray, lengths: np.ndarray, returns: np.ndarray):
+        """Step sub-env ``idx[j]`` through ``actions[j, :lengths[j]]`` in one compiled call (kernels needed).
+
+        Before step ``t`` the sub-env's observation must equal ``observations[j, t]`` (float32, the
+        observation that action was chosen for): where it does not, the sub-env stops there. It
+        also stops when its episode ends (it then needs a restart, as after :meth:`advance`) and after
+        a pass that needs its drawn-ahead numbers topped up (done here). Each step's reward is added
+        to ``returns[j]``, in step order. Returns ``(steps, terminated, truncated)`` per sub-env:
+        the steps it took and the flags of its last one.
+        """
+        if self._kernels is None:
+            raise RuntimeError("replay needs the compiled kernels (ggp_envs.compiled.ENABLED)")
+        s = self._streams
+        n = idx.size
+        steps = np.zeros(n, dtype=np.int64)
+        terminated, truncated, refill = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
+        compiled.kernel(_replay_kernel)(
+            self._state, self._pipes, self._score, self._obs, self._needs_reset, s.cur, s.row, self._table_flat, s.size,
+            self._n_pipes, self._gravity, self._flap, self._speed, self._spacing, self._dx2, self._elapsed,
+            -1 if self.max_episode_steps is None else self.max_episode_steps,
+            idx, actions, observations, lengths, returns, steps, terminated, truncated, refill,
+        )
+        if refill.any():
+            s.ensure(idx[refill], self._n_pipes)
+        return steps, terminated, truncated
+
     def _info_values(self):
         return (self._score,)
 
@@ -312,6 +355,46 @@ def _next_pipe(pipes, obs, i, table, k):
 def _observe_kernel(state, obs, dx2):
     """:meth:`FlappyBirdVectorEnv._observe`'s numpy code for the state rows, sub-env by sub-env (compiled)."""
     for i in range(state.shape[1]):
+        obs[0, i], obs[1, i], obs[2, i], obs[5, i] = bird_observation(state[0, i], state[1, i], state[2, i], dx2)
+
+
+def _replay_kernel(state, pipes, score, obs, needs_reset, cur, row, table, size, n_pipes, gravity, flap, speed, spacing, dx2,
+                   elapsed, max_steps, idx, actions, observations, lengths, returns, steps, terminated, truncated, refill):
+    """:meth:`FlappyBirdVectorEnv.replay` (compiled): each sub-env's steps as :func:`_advance_kernel` and
+    the base class's time limit make them."""
+    for j in range(idx.size):
+        i = idx[j]
+        for t in range(lengths[j]):
+            o0, o1, o2, o5 = bird_observation(state[0, i], state[1, i], state[2, i], dx2)
+            seen = observations[j, t]
+            if (np.float32(o0) != seen[0] or np.float32(o1) != seen[1] or np.float32(o2) != seen[2] or obs[3, i] != seen[3]
+                    or obs[4, i] != seen[4] or np.float32(o5) != seen[5] or obs[6, i] != seen[6] or obs[7, i] != seen[7]):
+                break
+            y, vy, x, d = bird_step(state[0, i], state[1, i], state[2, i], pipes[i, 0], pipes[i, 1], actions[j, t] != 0,
+                                    gravity, flap, speed)
+            r = DEATH_REWARD if d else ALIVE_REWARD
+            passed = x < PIPE_TOUCH_X and not d
+            if passed:
+                score[i] += 1
+                x += spacing
+                r = ALIVE_REWARD + PIPE_REWARD
+                cur[i] += 1
+                _next_pipe(pipes, obs, i, table, row[i] * size + (cur[i] - n_pipes))
+            state[0, i] = y
+            state[1, i] = vy
+            state[2, i] = x
+            returns[j] += r
+            elapsed[i] += 1
+            steps[j] = t + 1
+            cut = max_steps >= 0 and elapsed[i] >= max_steps
+            if d or cut:
+                terminated[j] = d
+                truncated[j] = cut
+                needs_reset[i] = True
+                break
+            if passed and cur[i] > size - n_pipes:
+                refill[j] = True
+                break
         obs[0, i], obs[1, i], obs[2, i], obs[5, i] = bird_observation(state[0, i], state[1, i], state[2, i], dx2)
 
 
