@@ -10,7 +10,7 @@ vector env go by rounds of up to :data:`ROUND` steps each:
    with the game's own compiled step (:func:`ggp_envs.vector.flappy_bird.bird_step`) and a
    forward pass whose activations are libm's; it records each step's observation and action.
 2. **Check** (one exact forward pass over every recorded observation at once,
-   :meth:`NetworkBatch.activate_columns`, the serial backend's floats): the exact action of each
+   :meth:`NetworkBatch.activate_owned`, the serial backend's floats): the exact action of each
    recorded step. An episode's guesses are right up to its first wrong one, whose exact action is
    now known.
 3. **Play** (one compiled call, :meth:`FlappyBirdVectorEnv.replay`): each sub-env takes the exact
@@ -61,10 +61,11 @@ def guessed_rounds(envs, net: NetworkBatch, slots: np.ndarray, totals: np.ndarra
         L = np.zeros(n, dtype=np.int64)
         guess(*view, slots[live], live, *layers, start, G, A, L)
         T = int(L.max())
-        exact = net.select(live) if n < net.P or not np.array_equal(live, np.arange(net.P)) else net
-        V = G[:, :T].reshape(n * T, net.n_inputs).T.astype(np.float64)
-        E = (argmax0(exact.activate_columns(V, T)) + start).reshape(n, T)
-        wrong = (A[:, :T] != E) & (np.arange(T) < L[:, None])
+        recorded = np.arange(T) < L[:, None]  # (n, T): the steps guessed
+        V = G[:, :T][recorded].T.astype(np.float64)  # row by row, step by step
+        E = np.zeros((n, T), dtype=np.int64)
+        E[recorded] = argmax0(net.activate_owned(V, np.repeat(live, L))) + start
+        wrong = (A[:, :T] != E) & recorded
         lengths = np.where(wrong.any(axis=1), wrong.argmax(axis=1) + 1, L)
         returns = totals[live].copy()
         steps, terminated, truncated = envs.replay(slots[live], np.ascontiguousarray(E), G, lengths, returns)

@@ -178,6 +178,8 @@ class NetworkBatch:
         self._check_state(state, P * B)
         v = np.empty((self.n_inputs + sum(self.sizes), P * B))  # row p * B + b: network p, input b
         v[: self.n_inputs] = X.reshape(P * B, self.n_inputs).T
+        if self._sums is not None:
+            return self._forward_compiled(v, self._wt, self._rwt, self._bias0, state, np.repeat(np.arange(P), B)).T.reshape(P, B, self.n_outputs)
         return self._forward(v, self._layout(B), state).T.reshape(P, B, self.n_outputs)
 
     def activate_columns(self, V, B: int, state: np.ndarray | None = None) -> np.ndarray:
@@ -192,6 +194,8 @@ class NetworkBatch:
         self._check_state(state, self.P * B)
         v = np.empty((self.n_inputs + sum(self.sizes), self.P * B))
         v[: self.n_inputs] = V
+        if self._sums is not None:
+            return self._forward_compiled(v, self._wt, self._rwt, self._bias0, state, np.repeat(np.arange(self.P), B))
         return self._forward(v, self._layout(B), state)
 
     def _forward(self, v: np.ndarray, layout: tuple, state: np.ndarray | None = None) -> np.ndarray:
@@ -207,8 +211,6 @@ class NetworkBatch:
         weights, rweights, buffers = layout
         R = v.shape[1]
         last = len(self.weights) - 1
-        if self._sums is not None:
-            return self._forward_compiled(v, weights, rweights, buffers, state)
         for l, (start, size, cols, wt, terms) in enumerate(zip(self._starts, self.sizes, self._cols, weights, buffers)):
             if rweights:
                 n_ff = wt.shape[0]
@@ -251,8 +253,26 @@ class NetworkBatch:
                 v[start : start + size] = hidden(out)
         raise AssertionError("unreachable")
 
-    def _forward_compiled(self, v, weights, rweights, buffers, state) -> np.ndarray:
+    def activate_owned(self, V, owner) -> np.ndarray:
+        """Outputs ``(n_outputs, C)`` for inputs ``V`` of shape ``(n_inputs, C)``, column ``c`` by network
+        ``owner[c]`` (any count of columns per network, in any order): the floats of :meth:`activate_columns`."""
+        owner = np.asarray(owner, dtype=np.intp)
+        V = np.asarray(V)
+        if V.ndim != 2 or V.shape[0] != self.n_inputs or owner.shape != (V.shape[1],):
+            raise ValueError(f"NetworkBatch.activate_owned takes inputs ({self.n_inputs}, C) and C network indices; got {V.shape}, {owner.shape}")
+        if self.recurrent is not None:
+            raise ValueError("activate_owned is for feed-forward batches (a recurrent one needs each row's state)")
+        if self._sums is None:
+            return self.select(owner).activate_columns(V, 1)
+        v = np.empty((self.n_inputs + sum(self.sizes), owner.size))
+        v[: self.n_inputs] = V
+        return self._forward_compiled(v, self._wt, self._rwt, self._bias0, None, owner)
+
+    def _forward_compiled(self, v, weights, rweights, biases, state, owner: np.ndarray) -> np.ndarray:
         """:meth:`_forward` with each layer's weighted sums made by one compiled kernel, the activations by numpy.
+
+        ``weights``, ``rweights`` and ``biases`` (``(size, P)`` per layer) hold one column per network;
+        column ``c`` of ``v`` is network ``owner[c]``'s.
 
         A sigmoid written through tanh (:data:`~ggp_agents.network.activations.TANH_SIGMOIDS`) is split: the
         kernel multiplies the sums by the slope, ``np.tanh`` runs in place, and the next layer's kernel
@@ -262,7 +282,7 @@ class NetworkBatch:
         R = v.shape[1]
         last = len(self.weights) - 1
         done = self.n_inputs  # rows of v below which every value is final (the inputs are)
-        for l, (start, size, wt, terms) in enumerate(zip(self._starts, self.sizes, weights, buffers)):
+        for l, (start, size, wt, bias) in enumerate(zip(self._starts, self.sizes, weights, biases)):
             if rweights:
                 rstate, rcols, rw = state, self._rcol_index[l], rweights[l]
             else:
@@ -270,8 +290,8 @@ class NetworkBatch:
             name = self.output_activation if l == last else self.hidden_activation
             slope = TANH_SIGMOIDS.get(name)
             out = np.empty((size, R)) if l == last else v[start : start + size]
-            self._sums(v, done, start, self._col_index[l], wt, terms[0], rstate, rcols, rw, out, slope is not None,
-                       1.0 if slope is None else slope)
+            self._sums(v, done, start, self._col_index[l], wt, bias, rstate, rcols, rw, out, slope is not None,
+                       1.0 if slope is None else slope, owner)
             done = start
             if slope is None:
                 ACTIVATIONS[name](out, out=out)
@@ -290,39 +310,39 @@ class NetworkBatch:
         raise AssertionError("unreachable")
 
 
-def _layer_sums(v, done, start, cols, w, bias, rstate, rcols, rw, out, scaled, slope):
-    """One layer's sums, compiled (ggp_envs.compiled).
+def _layer_sums(v, done, start, cols, w, bias, rstate, rcols, rw, out, scaled, slope, owner):
+    """One layer's sums, compiled (ggp_envs.compiled); column ``c`` of ``v`` is network ``owner[c]``'s.
 
     First rows ``done`` to ``start`` of ``v`` (the layers before, tanh values of a tanh sigmoid) are
-    finished: ``* 0.5``, then ``+ 0.5``. Then ``out[i, j] = bias[i, j]``, ``+= v[cols[k], j] * w[k, i, j]``
-    for k in order, then ``+= rstate[rcols[k], j] * rw[k, i, j]``: each product and sum rounded once, in
-    the order of the numpy code's ``np.add.reduce`` over the terms (the package docstring); then, if
-    ``scaled``, ``out *= slope`` (the start of a tanh sigmoid).
+    finished: ``* 0.5``, then ``+ 0.5``. Then ``out[i, c] = bias[i, p]``, ``+= v[cols[k], c] * w[k, i, p]``
+    for k in order, then ``+= rstate[rcols[k], c] * rw[k, i, p]`` (``p = owner[c]``): each product and sum
+    rounded once, in the order of the numpy code's ``np.add.reduce`` over the terms (the package
+    docstring); then, if ``scaled``, ``out *= slope`` (the start of a tanh sigmoid).
     """
     R = v.shape[1]
     for r in range(done, start):
         row = v[r]
-        for j in range(R):
-            row[j] = row[j] * 0.5 + 0.5
-    n, size, R = w.shape
+        for c in range(R):
+            row[c] = row[c] * 0.5 + 0.5
+    n, size = w.shape[0], w.shape[1]
     for i in range(size):
         o = out[i]
         b = bias[i]
-        for j in range(R):
-            o[j] = b[j]
+        for c in range(R):
+            o[c] = b[owner[c]]
         for k in range(n):
             src = v[cols[k]]
             wk = w[k, i]
-            for j in range(R):
-                o[j] += src[j] * wk[j]
+            for c in range(R):
+                o[c] += src[c] * wk[owner[c]]
         for k in range(rcols.size):
             src = rstate[rcols[k]]
             wk = rw[k, i]
-            for j in range(R):
-                o[j] += src[j] * wk[j]
+            for c in range(R):
+                o[c] += src[c] * wk[owner[c]]
         if scaled:
-            for j in range(R):
-                o[j] *= slope
+            for c in range(R):
+                o[c] *= slope
 
 
 _FEED_FORWARD = (np.zeros((1, 1)), np.zeros(0, dtype=np.intp), np.zeros((0, 1, 1)))  # a feed-forward layer's recurrent arguments
@@ -344,15 +364,17 @@ class NetworkRows:
         if index.ndim != 1 or index.size == 0 or index.min() < 0 or index.max() >= batch.P:
             raise ValueError(f"NetworkRows takes a non-empty 1-D array of network indices in 0..{batch.P - 1}")
         self.batch, self.index, self.R = batch, index, index.size
-        self._weights = [w[:, :, index] for w in batch._wt]
-        self._rweights = [r[:, :, index] for r in batch._rwt]
+        self._v = np.empty((batch.n_inputs + sum(batch.sizes), self.R))
+        # Gathered per row for the numpy pass; a compiled pass reads the batch's own through index.
+        gather = batch._sums is None
+        self._weights = [w[:, :, index] for w in batch._wt] if gather else []
+        self._rweights = [r[:, :, index] for r in batch._rwt] if gather else []
         self._terms = []
         for l, (b, w) in enumerate(zip(batch._bias0, self._weights)):
             n_rec = self._rweights[l].shape[0] if self._rweights else 0
             t = np.empty((w.shape[0] + n_rec + 1, b.shape[0], self.R))
             t[0] = b[:, index]
             self._terms.append(t)
-        self._v = np.empty((batch.n_inputs + sum(batch.sizes), self.R))
 
     def assign(self, rows, networks) -> None:
         """Rows ``rows`` (distinct) compute networks ``networks`` from now on."""
@@ -377,6 +399,8 @@ class NetworkRows:
         batch._check_state(state, self.R)
         v = self._v
         v[: batch.n_inputs] = V
+        if batch._sums is not None:
+            return batch._forward_compiled(v, batch._wt, batch._rwt, batch._bias0, state, self.index)
         return batch._forward(v, (self._weights, self._rweights, self._terms), state)
 
 
