@@ -83,10 +83,12 @@ def guessed_rounds(envs, net: NetworkBatch, slots: np.ndarray, totals: np.ndarra
 
 def _pack(net: NetworkBatch) -> tuple:
     """The batch's layers as flat arrays for :func:`_guess_kernel`: per layer its first node row, size,
-    column count and offsets into the concatenated columns, weights ``(n_cols, size, P)`` and biases
-    ``(size, P)``; then the hidden and output activations (kind, slope)."""
+    column count and offsets into the concatenated columns, weights (network-major: ``(P, n_cols, size)``,
+    so one network's are together) and biases ``(P, size)``; then the hidden and output activations
+    (kind, slope)."""
     cols = [np.asarray(c, dtype=np.int64) for c in net.column_indices]
-    weights, biases = net.column_weights, net.column_biases
+    weights = [w.transpose(2, 0, 1) for w in net.column_weights]
+    biases = [b.T for b in net.column_biases]
     meta = np.zeros((len(cols), 6), dtype=np.int64)
     c_off = w_off = b_off = 0
     for l, (c, w, b) in enumerate(zip(cols, weights, biases)):
@@ -137,9 +139,10 @@ def _guess_kernel(state, pipes, obs, cur, row, table, size, n_pipes, gravity, fl
                 first, n_nodes, n_cols, c_off, w_off, b_off = meta[l, 0], meta[l, 1], meta[l, 2], meta[l, 3], meta[l, 4], meta[l, 5]
                 kind, slope = (out_kind, out_slope) if l == n_layers - 1 else (hidden_kind, hidden_slope)
                 for q in range(n_nodes):
-                    s = biases[b_off + q * P + p]
+                    s = biases[b_off + p * n_nodes + q]
+                    w0 = w_off + p * n_cols * n_nodes + q
                     for k in range(n_cols):
-                        s += v[cols[c_off + k]] * weights[w_off + (k * n_nodes + q) * P + p]
+                        s += v[cols[c_off + k]] * weights[w0 + k * n_nodes]
                     value = _activation(s, kind, slope)
                     v[first + q] = value
                     if l == n_layers - 1 and (q == 0 or value > best or (value != value and best == best)):
