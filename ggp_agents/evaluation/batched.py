@@ -19,22 +19,30 @@ bit. For a generation of P networks and K seeds it plays all P * K episodes at o
    generation usually is, so all its episodes start at once: measured on Flappy Bird, a step
    costs ~100 us of numpy calls plus well under 1 us per slot, so fewer, wider steps win; the
    queue bounds the vector env's size (and memory) for generations of more than WIDTH episodes.
-2. **Single envs**, on the lockstep core (:func:`~ggp_agents.evaluation.rollout.lockstep`). A
+   With the compiled kernels (:mod:`ggp_envs.compiled`), the vector env's step, observation, the
+   network's weighted sums and the argmax are numba kernels and numpy computes only the
+   activations' ``np.tanh``, one call per layer and step: the same floats.
+2. **Guessed rounds** (Flappy Bird's vector env with the compiled kernels, feed-forward networks).
+   Once the queue is empty and at most :data:`GUESS_TAIL` episodes are left, they go on where they
+   are in rounds of up to a hundred steps per call, each action guessed ahead by a compiled pass
+   and played only once the exact forward pass agrees (:mod:`ggp_agents.evaluation.guess`); phase 3
+   is then not needed.
+3. **Single envs**, on the lockstep core (:func:`~ggp_agents.evaluation.rollout.lockstep`). A
    vector env costs about the same per step whether 450 or 5 of its sub-envs are still playing,
    so when at most ``tail`` episodes are left each goes on in a single env of its own, given the
    sub-env's whole state by ``GameVectorEnv.export`` (random generator included). One batched
    network pass per step while more than :data:`PER_ROW` rows play, plain-Python passes
    (:func:`~ggp_agents.evaluation.rollout.activate_rows`) below; envs whose wrappers are only
    ``gym.make``'s checks and time limit are stepped unwrapped, the time limit counted by the core.
-3. **Slots of single envs** (envs without a vector form and a Discrete action space, more than
+4. **Slots of single envs** (envs without a vector form and a Discrete action space, more than
    :data:`PER_ROW` episodes). The P * K episodes queue for :data:`SLOTS` single envs made with
    ``gym.make`` (kept between generations), as in the vector phase: slot ``j`` plays one episode
    after another (``reset(seed=...)`` of the next queued one), each step one batched pass over
    the slots (:class:`~ggp_agents.network.NetworkRows`, a new episode rewrites its slot's
    column) and one step of each live slot's env; the last :data:`PER_ROW` episodes go on in
-   phase 2. Not P * K envs at once: each env keeps memory of its own (a pymunk space for the
+   phase 3. Not P * K envs at once: each env keeps memory of its own (a pymunk space for the
    platformer), and stepped in turn hundreds of them outgrow the cache (a platformer step costs
-   about 3x more among 450 envs than among 32). Other envs without a vector form play phase 2
+   about 3x more among 450 envs than among 32). Other envs without a vector form play phase 3
    from the start.
 
 Why the fitnesses are exactly the serial ones: the vector env reproduces the single env bit for
@@ -61,12 +69,17 @@ from ggp_agents.evaluation.rollout import Episodes, activate_rows, argmax0, argm
 from ggp_agents.network import Network, NetworkRows, stack
 from ggp_envs import compiled
 
-__all__ = ["BatchedBackend", "PER_ROW", "SLOTS", "TAIL", "WIDTH"]
+__all__ = ["BatchedBackend", "GUESS_TAIL", "PER_ROW", "SLOTS", "TAIL", "WIDTH"]
 
 #: Episodes left at which the vector phase hands the survivors to single envs (see the module
 #: docstring): one vector step costs about as much as this many episodes stepped one by one in
 #: Python (measured on Flappy Bird: 16 and 32 alike, 4 and 64 slower).
 TAIL = 16
+
+#: Episodes left at which the vector phase goes on in guessed rounds instead (see the module docstring), when
+#: it can: the compiled kernels, Flappy Bird's vector env, feed-forward networks. Measured on the recorded
+#: generations of benchmarks/batched_replay.py: 64 to 220 alike, 16 and all-at-once slower.
+GUESS_TAIL = 128
 
 #: Slots of the vector env (see the module docstring): a generation of N episodes plays on
 #: min(N, WIDTH) sub-envs, each starting the next queued episode when its own ends. Measured on
@@ -111,6 +124,7 @@ class BatchedBackend:
         # The tail needs a vector env that hands its sub-envs over, and single envs stepped unwrapped.
         self._unwrap, self._limit = plain_time_limit(self.env)
         exports = self.vectorized and self._unwrap and exact_vector_class(task.env_id).supports_export()
+        self._default_tail = tail is None  # then GUESS_TAIL for generations that play the tail in guessed rounds
         if tail is None:
             tail = TAIL if exports else 0
         elif tail and self.vectorized and not exports:
@@ -202,7 +216,9 @@ class BatchedBackend:
         n_computed = W
         actions = np.full(W, start, dtype=np.int64)  # slots not computed keep a valid action
         S = rows.initial_state()  # recurrent networks' states, a column per slot computed; None if feed-forward
-        while queued < N or n_live > self.tail:
+        guesses = self._guesses(envs, batch)
+        tail = GUESS_TAIL if guesses and self._default_tail else self.tail
+        while queued < N or n_live > tail:
             V = obs.T  # feature-major; float32 values, as SpaceAdapter.encode gives them
             if computed is None:
                 np.add(argmax0(rows.activate_columns(V, S)), start, out=actions)
@@ -246,7 +262,7 @@ class BatchedBackend:
                         n_computed = n_live
             obs = envs.observation()
         live = np.flatnonzero(alive)
-        if self._guesses(envs, batch) and live.size:  # the tail in rounds of guessed steps (ggp_agents.evaluation.guess)
+        if guesses and live.size:  # the tail in rounds of guessed steps (ggp_agents.evaluation.guess)
             self._run_guessed(gen, batch, envs, live, episode[live], totals[live])
             return [], [], [], [], [], None
         # the tail: each live slot's episode goes on in a single env given its state (GameVectorEnv.export)

@@ -65,23 +65,30 @@ def test_batched_forward_pass_equals_each_networks_activate_bitwise(algorithm, k
         np.testing.assert_array_equal(picked[r, 0], networks[p].activate(X[p, 0]))
 
 
+def random_layered_networks(n: int, n_in: int, n_out: int, hidden: str, output: str, seed: int) -> list[Network]:
+    """Random layered networks: skip connections, layers of one node, zero columns, weights of any scale."""
+    rng = np.random.default_rng(seed)
+    networks = []
+    for _ in range(n):
+        sizes, weights, biases = [int(k) for k in rng.integers(1, 4, size=rng.integers(0, 5))] + [n_out], [], []
+        cols = n_in
+        for size in sizes:
+            w = rng.normal(size=(cols, size)) * rng.choice([0.5, 3.0, 20.0])
+            w[rng.random(w.shape) < 0.4] = 0.0
+            weights.append(w)
+            biases.append(rng.normal(size=size))
+            cols += size
+        networks.append(Network(n_in, n_out, tuple(weights), tuple(biases), hidden, output))
+    return networks
+
+
 @pytest.mark.parametrize("activation", sorted(ACTIVATIONS))
 def test_every_activation_on_deep_layered_networks_gives_each_networks_own_bits(activation, kernels):
-    # Random layered networks (skip connections, layers of one node, zero columns), large inputs that
-    # saturate the sigmoids, many seeds: the batched pass (compiled or numpy) gives Network.activate's bits.
+    # Large inputs that saturate the sigmoids, many seeds: the batched pass (compiled or numpy) gives
+    # Network.activate's bits.
     for seed in range(12):
-        rng = np.random.default_rng(seed)
-        networks = []
-        for _ in range(7):
-            n_in, sizes, weights, biases = 5, [int(k) for k in rng.integers(1, 4, size=rng.integers(0, 5))] + [3], [], []
-            cols = n_in
-            for size in sizes:
-                w = rng.normal(size=(cols, size)) * rng.choice([0.5, 3.0, 20.0])
-                w[rng.random(w.shape) < 0.4] = 0.0
-                weights.append(w)
-                biases.append(rng.normal(size=size))
-                cols += size
-            networks.append(Network(n_in, 3, tuple(weights), tuple(biases), activation, activation))
+        rng = np.random.default_rng(100 + seed)
+        networks = random_layered_networks(7, 5, 3, activation, activation, seed)
         X = rng.normal(size=(len(networks), 6, 5)) * rng.choice([1.0, 10.0])
         out = stack(networks).activate(X)
         for p, net in enumerate(networks):
@@ -157,6 +164,49 @@ def test_every_tail_gives_the_serial_fitnesses(tail, env_id, kernels):
     # A short time limit: episodes are cut on the vector env, after the hand-off and on single envs.
     task = EnvTask(env_id, {"max_episode_steps": 70, **ENVS[env_id]})
     assert_same_evaluations(task, "neat", generations=4, tail=tail)
+
+
+def always_misguessed_network() -> Network:
+    """A Flappy Bird network whose two outputs tie exactly under numpy's np.tanh (so it never flaps) but
+    not under libm's math.tanh, which the guessed rounds guess with: every guess of it is wrong."""
+    import math
+
+    x = next(x for x in np.random.default_rng(0).normal(size=10_000) if math.tanh(x) < np.tanh(np.array([x]))[0])
+    c = float(np.tanh(np.array([x]))[0])
+    w1 = np.zeros((9, 2))
+    w1[8, 0] = 1.0  # output 0 = -c + hidden, output 1 = 0.0
+    return Network(8, 2, (np.zeros((8, 1)), w1), (np.array([x]), np.array([-c, 0.0])), "tanh", "identity")
+
+
+@pytest.mark.parametrize("round_steps", [3, 128])
+def test_guessed_rounds_give_the_serial_fitnesses_with_wrong_guesses_and_short_rounds(round_steps, monkeypatch):
+    from ggp_agents.evaluation import guess
+    from ggp_envs import compiled
+
+    if not compiled.ENABLED:
+        pytest.skip("guessed rounds need the compiled kernels (numba)")
+    monkeypatch.setattr(guess, "ROUND", round_steps)
+    played = {"rounds": 0}
+    rounds = guess.guessed_rounds
+
+    def counted(*args):
+        played["rounds"] += 1
+        return rounds(*args)
+
+    monkeypatch.setattr(guess, "guessed_rounds", counted)
+    task = EnvTask("ggp/FlappyBird-v0", {"max_episode_steps": 300})
+    networks = [always_misguessed_network(), *random_layered_networks(20, 8, 2, "tanh", "identity", seed=5), always_misguessed_network()]
+    serial, batched = SerialBackend(task), BatchedBackend(task)
+    try:
+        for g in range(2):
+            seeds = generation_seeds(3, g, 2)
+            expected, got = serial.evaluate(networks, seeds), batched.evaluate(networks, seeds)
+            assert got.fitnesses.tobytes() == expected.fitnesses.tobytes()
+            assert got.steps == expected.steps
+    finally:
+        serial.close()
+        batched.close()
+    assert played["rounds"] == 2  # every generation's tail went by guessed rounds
 
 
 def test_the_tail_hands_over_live_episodes_and_plays_them_unwrapped(monkeypatch):

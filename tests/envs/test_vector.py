@@ -98,6 +98,53 @@ def test_flappy_bird_scripted_play_with_pipes_passed_and_time_limit_matches_sing
     assert counts["positive"] >= 3 * 10 and counts["truncated"] >= 3
 
 
+def test_flappy_bird_replay_steps_as_advance_and_stops_at_an_unexpected_observation():
+    from ggp_envs import compiled
+
+    if not compiled.ENABLED:
+        pytest.skip("replay needs the compiled kernels (numba)")
+    rng = np.random.default_rng(4)
+    stepped, replayed = (FlappyBirdVectorEnv(num_envs=6, max_episode_steps=150) for _ in range(2))
+    seeds = [3, 3, 4, 5, 6, 7]
+    stepped.reset(seed=seeds)
+    replayed.reset(seed=seeds)
+    T = 200
+    actions = (rng.random((6, T)) < 0.12).astype(np.int64)
+    actions[0] = 0  # never flaps: an early death
+    observations = np.zeros((6, T, 8), dtype=np.float32)
+    returns, steps = np.zeros(6), np.full(6, T)
+    obs = stepped.observation()
+    for t in range(T):
+        live = steps == T
+        observations[live, t] = obs[live]
+        reward, terminated, truncated = stepped.advance(actions[:, t])
+        returns[live] += reward[live]
+        steps[live & (terminated | truncated)] = t + 1
+        obs = stepped.observation()
+    got, done = np.zeros(6), np.zeros(6, dtype=np.int64)
+    lengths = steps.copy()
+    wrong = observations.copy()
+    wrong[5, 7, 0] += 0.25  # sub-env 5 is shown an observation it never has at step 7
+    while (done < lengths).any():  # replays stop after passes that need a refill: go on from there
+        left = np.flatnonzero(done < lengths)
+        at = [np.arange(done[i], lengths[i]) for i in left]
+        width = max(a.size for a in at)
+        A = np.zeros((left.size, width), dtype=np.int64)
+        O = np.zeros((left.size, width, 8), dtype=np.float32)
+        for k, (i, a) in enumerate(zip(left.tolist(), at)):
+            A[k, : a.size], O[k, : a.size] = actions[i, a], wrong[i, a]
+        r = got[left].copy()
+        n, terminated, truncated = replayed.replay(left, A, O, np.array([a.size for a in at]), r)
+        got[left] = r
+        done[left] += n
+        if 5 in left.tolist() and done[5] == 7:
+            lengths[5] = 7  # stopped before the unexpected observation
+    assert done[5] == 7
+    for i in range(5):
+        assert done[i] == steps[i] and got[i] == returns[i]
+    assert steps[:5].min() < T and replayed.needs_reset[:5].tolist() == [bool(steps[i] < T) for i in range(5)]
+
+
 def test_flappy_bird_other_physics_matches_single_envs(kernels):
     kwargs = dict(gap_size=150.0, pipe_spacing=100.0, scroll_speed=7.3, gravity=0.7, flap_strength=6.1)
     counts, _ = assert_matches_single_envs("ggp/FlappyBird-v0", random_policy("ggp/FlappyBird-v0", 1), 500, **kwargs)
