@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ggp_envs import compiled
 from ggp_envs.flappy_bird import (
     ALIVE_REWARD,
     BIRD_R,
@@ -20,7 +21,6 @@ from ggp_envs.flappy_bird import (
     WIDTH,
     FlappyBirdEnv,
 )
-from ggp_envs import compiled
 from ggp_envs.vector._base import GameVectorEnv, UniformStreams, default_max_steps
 
 __all__ = ["FlappyBirdVectorEnv"]
