@@ -212,8 +212,12 @@ def test_guessed_rounds_give_the_serial_fitnesses_with_wrong_guesses_and_short_r
 def test_the_tail_hands_over_live_episodes_and_plays_them_unwrapped(monkeypatch):
     from gymnasium.wrappers import TimeLimit
 
+    from ggp_envs import compiled
     from ggp_envs.flappy_bird import FlappyBirdEnv
     from ggp_envs.vector import FlappyBirdVectorEnv
+
+    # the numpy code's tail (with the compiled kernels, feed-forward networks play it in guessed rounds)
+    monkeypatch.setattr(compiled, "ENABLED", False)
 
     calls = {"export": 0, "step": 0, "wrapped": 0}
     export, step, wrapped = FlappyBirdVectorEnv.export, FlappyBirdEnv.step, TimeLimit.step
