@@ -132,6 +132,20 @@ class BatchedBackend:
         self.tail = int(tail)
         self._vectors = {}  # sub-env count -> vector env, the two most recently used
         self._singles = [self.env]  # single envs for the tail and for envs without a vector form
+        if self.vectorized and compiled.ENABLED:
+            self._prepare_kernels()
+
+    def _prepare_kernels(self) -> None:
+        """Load the compiled kernels now (or compile them, on a first run) rather than in the first
+        generation: two episodes of a zero network, then a vector step (best effort: a failure shows
+        again, with its cause, when evaluating)."""
+        a = self.adapter
+        zero = Network(a.n_inputs, a.n_outputs, (np.zeros((a.n_inputs, a.n_outputs)),), (np.zeros(a.n_outputs),))
+        try:
+            self._evaluate([zero, zero], [0])
+            self._vector_env(2).advance(np.full(2, a.start, dtype=np.int64))
+        except Exception:
+            pass
 
     # ------------------------------------------------------------------ contract
     def evaluate(self, networks: list[Network], seeds: list[int]) -> EvalResult:
