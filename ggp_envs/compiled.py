@@ -42,7 +42,11 @@ def kernel(fn):
     :func:`helper` functions it calls bound to their compiled forms in its module."""
     dispatcher = _compiled.get(fn)
     if dispatcher is None:
-        import numba
+        try:
+            import numba
+        except ImportError as e:  # installed but not importable (e.g. a NumPy it does not support)
+            raise ImportError(f"numba is installed but does not import ({e}); reinstall it, or set GGP_NUMBA=0 to run "
+                              "the numpy code instead") from e
 
         names = fn.__globals__
         for name in fn.__code__.co_names:

@@ -33,8 +33,11 @@ the machine). A zero weight adds ``±0.0``, which leaves a sum that is not ``-0.
 the sum never is ``-0.0`` since it starts from ``+0.0`` or a non-zero bias; so skipping zero
 weights (:meth:`Network.activate` walks only the connections) and adding the zero-padded columns
 of a batch give the same floats, bit for bit, whenever the values are finite. Activations are
-applied to numpy arrays on every path (``np.tanh`` on arrays is not ``math.tanh``). Hence
-``Network.activate``, ``Network.activate_batch`` and ``NetworkBatch.activate`` agree exactly, and
+applied to numpy arrays on every path (``np.tanh`` on arrays is not ``math.tanh``). Where the
+compiled kernels are on (:mod:`ggp_envs.compiled`), a batch's sums are a numba kernel that adds
+in this same order, one rounding at a time, and ``np.tanh`` still runs on arrays (the sigmoids'
+``* slope``, ``* 0.5`` and ``+ 0.5`` around it move into the kernels: the same operations).
+Hence ``Network.activate``, ``Network.activate_batch`` and ``NetworkBatch.activate`` agree exactly, and
 a batched evaluation reproduces a serial one (``ggp_agents.evaluation.batched``).
 """
 
