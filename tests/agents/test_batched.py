@@ -185,6 +185,9 @@ def test_guessed_rounds_give_the_serial_fitnesses_with_wrong_guesses_and_short_r
 
     if not compiled.ENABLED:
         pytest.skip("guessed rounds need the compiled kernels (numba)")
+    task = EnvTask("ggp/FlappyBird-v0", {"max_episode_steps": 300})
+    networks = [always_misguessed_network(), *random_layered_networks(20, 8, 2, "tanh", "identity", seed=5), always_misguessed_network()]
+    serial, batched = SerialBackend(task), BatchedBackend(task)
     monkeypatch.setattr(guess, "ROUND", round_steps)
     played = {"rounds": 0}
     rounds = guess.guessed_rounds
@@ -194,9 +197,6 @@ def test_guessed_rounds_give_the_serial_fitnesses_with_wrong_guesses_and_short_r
         return rounds(*args)
 
     monkeypatch.setattr(guess, "guessed_rounds", counted)
-    task = EnvTask("ggp/FlappyBird-v0", {"max_episode_steps": 300})
-    networks = [always_misguessed_network(), *random_layered_networks(20, 8, 2, "tanh", "identity", seed=5), always_misguessed_network()]
-    serial, batched = SerialBackend(task), BatchedBackend(task)
     try:
         for g in range(2):
             seeds = generation_seeds(3, g, 2)
