@@ -103,8 +103,9 @@ class BatchedBackend:
 
     ``workers`` is accepted for the common backend signature and ignored: the batched backend
     runs in one process. ``tail`` is the number of episodes left at which the vector phase hands
-    them to single envs (0: never; None: :data:`TAIL` for a vector form, else 0); ``width`` the
-    vector env's slots at most (None: :data:`WIDTH`).
+    them to guessed rounds where those apply, else to single envs (0: never; None:
+    :data:`GUESS_TAIL` for guessed rounds, :data:`TAIL` for single envs, 0 without a vector form);
+    ``width`` the vector env's slots at most (None: :data:`WIDTH`).
     """
 
     name = "batched"
