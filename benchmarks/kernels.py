@@ -5,8 +5,10 @@
 
 1. **Compile time.** A fresh process with an empty numba cache (``NUMBA_CACHE_DIR`` set to a new
    temporary directory, as on a fresh clone) evaluates one Flappy Bird generation with the batched
-   backend; then a second process with that cache does it again. Both times are printed: the first
-   includes compiling every kernel the batched backend uses, the second loads them from the cache.
+   backend; then a second process with that cache does it again; then one with ``GGP_NUMBA=0``.
+   ``BatchedBackend`` loads its kernels when it is made, so the setup time holds them: compiling
+   every kernel the batched backend uses in the first process, loading them from the cache in the
+   second.
 2. **Speed.** ``benchmarks/batched_replay.py`` (the recorded NEAT generations 0-7 and 100-124 of
    seed 0, every fitness checked against the recorded one) with ``GGP_NUMBA=0`` (the numpy code)
    and with the kernels, alternately, ``--repeats`` times each; the best of each is printed.
