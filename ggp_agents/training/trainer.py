@@ -48,6 +48,7 @@ from ggp_agents.champion import save_champion
 from ggp_agents.config import atomic_write_text, decode_nonfinite, strict_dumps
 from ggp_agents.envs import TWO_PLAYER, agent_spaces, resolve
 from ggp_agents.evaluation.backends import make_backend
+from ggp_agents.evaluation.batched import BatchedBackend
 from ggp_agents.evaluation.core import EnvTask, EvaluationError, FitnessKeyError
 from ggp_agents.evaluation.serial import evaluate_candidate
 from ggp_agents.selfplay import SelfPlayConfig, SelfPlayTask
@@ -58,6 +59,7 @@ from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config
 from ggp_agents.training.files import RunFiles
 from ggp_agents.training.lock import RunLock
 from ggp_agents.training.seeds import generation_seeds, heldout_seeds
+from ggp_envs import compiled
 
 __all__ = ["TrainResult", "resume", "train"]
 
@@ -373,10 +375,20 @@ class _Run:
             return [], 0
         fitnesses, retries = [], 0
         env, adapter = self.task.make()
+        # With the compiled kernels an env with a vector form plays each episode on the batched backend
+        # (the same fitness, bit for bit; a champion's long episodes go by guessed rounds, many steps a call).
+        vector = isinstance(self.task, EnvTask) and self.task.env.vector and self.task.fitness_key == cfg.fitness_key
+        batched = BatchedBackend(self.task) if compiled.ENABLED and vector else None
+
+        def play(s: int) -> float:
+            if batched is not None:
+                return float(batched.evaluate([network], [s]).fitnesses[0])
+            return evaluate_candidate(env, adapter, network, [s], cfg.fitness_key)[0]
+
         try:
             for s in heldout_seeds(cfg.seed, cfg.heldout_episodes):
                 try:
-                    fitnesses.append(evaluate_candidate(env, adapter, network, [s], cfg.fitness_key)[0])
+                    fitnesses.append(play(s))
                     continue
                 except FitnessKeyError:
                     raise
@@ -388,8 +400,11 @@ class _Run:
                 except Exception:  # a broken env may not close; the error to report is the first one
                     pass
                 env, adapter = self.task.make()
+                if batched is not None:
+                    batched.close()
+                    batched = BatchedBackend(self.task)
                 try:
-                    fitnesses.append(evaluate_candidate(env, adapter, network, [s], cfg.fitness_key)[0])
+                    fitnesses.append(play(s))
                 except Exception as e:
                     raise EvaluationError(
                         f"the champion's held-out episode on {self.env_id} (seed {s}) failed twice: {e!r} (first: {error!r}); "
@@ -397,6 +412,8 @@ class _Run:
                     ) from e
         finally:
             env.close()
+            if batched is not None:
+                batched.close()
         return fitnesses, retries
 
     def save_champion(self, network, genome, fitness: float, heldout: dict) -> None:
