@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ggp_agents.network.activations import ACTIVATIONS
+from ggp_agents.network.activations import ACTIVATIONS, TANH_SIGMOIDS
 from ggp_agents.network.single import Network
+from ggp_envs import compiled
 
 __all__ = ["NetworkBatch", "NetworkRows", "stack"]
 
@@ -93,6 +94,32 @@ class NetworkBatch:
             self._rcols.append(rows.tolist())
             self._rwt.append(np.ascontiguousarray(r[:, rows, :].transpose(1, 2, 0)))
         self._expanded = {}  # B -> (weights repeated B times along the row axis, term buffers): see _layout
+        # The weighted sums as a compiled kernel (ggp_envs.compiled), the same floats as the numpy code of _forward:
+        # per layer, its columns and recurrent sources as index arrays.
+        self._sums = compiled.kernel(_layer_sums) if compiled.ENABLED else None
+        self._col_index = [np.arange(c.start, c.stop) if isinstance(c, slice) else np.asarray(c, dtype=np.intp) for c in self._cols]
+        self._rcol_index = [np.asarray(c, dtype=np.intp) for c in self._rcols]
+
+    # Read by compiled callers (ggp_agents.evaluation.guess), feature-major as the forward pass lays them out.
+    @property
+    def layer_starts(self) -> list[int]:
+        """Each layer's first node row (the node values before it are its possible inputs)."""
+        return list(self._starts)
+
+    @property
+    def column_indices(self) -> list[np.ndarray]:
+        """Per layer, the node rows it reads (those with a non-zero weight in some network), increasing."""
+        return list(self._col_index)
+
+    @property
+    def column_weights(self) -> list[np.ndarray]:
+        """Per layer, ``(n_cols, size, P)``: the weight of each column read into each node, per network."""
+        return list(self._wt)
+
+    @property
+    def column_biases(self) -> list[np.ndarray]:
+        """Per layer, ``(size, P)``: each node's bias per network (``-0.0`` made ``+0.0``)."""
+        return list(self._bias0)
 
     def _layout(self, B: int) -> tuple:
         """Per layer for ``B`` inputs per network: the weights repeated B times along the row axis,
@@ -151,6 +178,8 @@ class NetworkBatch:
         self._check_state(state, P * B)
         v = np.empty((self.n_inputs + sum(self.sizes), P * B))  # row p * B + b: network p, input b
         v[: self.n_inputs] = X.reshape(P * B, self.n_inputs).T
+        if self._sums is not None:
+            return self._forward_compiled(v, self._wt, self._rwt, self._bias0, state, np.repeat(np.arange(P), B)).T.reshape(P, B, self.n_outputs)
         return self._forward(v, self._layout(B), state).T.reshape(P, B, self.n_outputs)
 
     def activate_columns(self, V, B: int, state: np.ndarray | None = None) -> np.ndarray:
@@ -165,6 +194,8 @@ class NetworkBatch:
         self._check_state(state, self.P * B)
         v = np.empty((self.n_inputs + sum(self.sizes), self.P * B))
         v[: self.n_inputs] = V
+        if self._sums is not None:
+            return self._forward_compiled(v, self._wt, self._rwt, self._bias0, state, np.repeat(np.arange(self.P), B))
         return self._forward(v, self._layout(B), state)
 
     def _forward(self, v: np.ndarray, layout: tuple, state: np.ndarray | None = None) -> np.ndarray:
@@ -222,6 +253,100 @@ class NetworkBatch:
                 v[start : start + size] = hidden(out)
         raise AssertionError("unreachable")
 
+    def activate_owned(self, V, owner) -> np.ndarray:
+        """Outputs ``(n_outputs, C)`` for inputs ``V`` of shape ``(n_inputs, C)``, column ``c`` by network
+        ``owner[c]`` (any count of columns per network, in any order): the floats of :meth:`activate_columns`."""
+        owner = np.asarray(owner, dtype=np.intp)
+        V = np.asarray(V)
+        if V.ndim != 2 or V.shape[0] != self.n_inputs or owner.shape != (V.shape[1],):
+            raise ValueError(f"NetworkBatch.activate_owned takes inputs ({self.n_inputs}, C) and C network indices; got {V.shape}, {owner.shape}")
+        if self.recurrent is not None:
+            raise ValueError("activate_owned is for feed-forward batches (a recurrent one needs each row's state)")
+        if self._sums is None:
+            return self.select(owner).activate_columns(V, 1)
+        v = np.empty((self.n_inputs + sum(self.sizes), owner.size))
+        v[: self.n_inputs] = V
+        return self._forward_compiled(v, self._wt, self._rwt, self._bias0, None, owner)
+
+    def _forward_compiled(self, v, weights, rweights, biases, state, owner: np.ndarray) -> np.ndarray:
+        """:meth:`_forward` with each layer's weighted sums made by one compiled kernel, the activations by numpy.
+
+        ``weights``, ``rweights`` and ``biases`` (``(size, P)`` per layer) hold one column per network;
+        column ``c`` of ``v`` is network ``owner[c]``'s.
+
+        A sigmoid written through tanh (:data:`~ggp_agents.network.activations.TANH_SIGMOIDS`) is split: the
+        kernel multiplies the sums by the slope, ``np.tanh`` runs in place, and the next layer's kernel
+        finishes those rows (``* 0.5 + 0.5``) before reading them (the output layer's are finished here):
+        the same operations as the numpy activation, one numpy call per layer.
+        """
+        R = v.shape[1]
+        last = len(self.weights) - 1
+        done = self.n_inputs  # rows of v below which every value is final (the inputs are)
+        for l, (start, size, wt, bias) in enumerate(zip(self._starts, self.sizes, weights, biases)):
+            if rweights:
+                rstate, rcols, rw = state, self._rcol_index[l], rweights[l]
+            else:
+                rstate, rcols, rw = _FEED_FORWARD
+            name = self.output_activation if l == last else self.hidden_activation
+            slope = TANH_SIGMOIDS.get(name)
+            out = np.empty((size, R)) if l == last else v[start : start + size]
+            self._sums(v, done, start, self._col_index[l], wt, bias, rstate, rcols, rw, out, slope is not None,
+                       1.0 if slope is None else slope, owner)
+            done = start
+            if slope is None:
+                ACTIVATIONS[name](out, out=out)
+            else:
+                np.tanh(out, out=out)
+                if l == last:
+                    out *= 0.5
+                    out += 0.5
+            if l == last:
+                if rweights:
+                    state[:-size] = v[self.n_inputs : start]
+                    state[-size:] = out
+                return out
+            if slope is None:
+                done = start + size
+        raise AssertionError("unreachable")
+
+
+def _layer_sums(v, done, start, cols, w, bias, rstate, rcols, rw, out, scaled, slope, owner):
+    """One layer's sums, compiled (ggp_envs.compiled); column ``c`` of ``v`` is network ``owner[c]``'s.
+
+    First rows ``done`` to ``start`` of ``v`` (the layers before, tanh values of a tanh sigmoid) are
+    finished: ``* 0.5``, then ``+ 0.5``. Then ``out[i, c] = bias[i, p]``, ``+= v[cols[k], c] * w[k, i, p]``
+    for k in order, then ``+= rstate[rcols[k], c] * rw[k, i, p]`` (``p = owner[c]``): each product and sum
+    rounded once, in the order of the numpy code's ``np.add.reduce`` over the terms (the package
+    docstring); then, if ``scaled``, ``out *= slope`` (the start of a tanh sigmoid).
+    """
+    R = v.shape[1]
+    for r in range(done, start):
+        row = v[r]
+        for c in range(R):
+            row[c] = row[c] * 0.5 + 0.5
+    n, size = w.shape[0], w.shape[1]
+    for i in range(size):
+        o = out[i]
+        b = bias[i]
+        for c in range(R):
+            o[c] = b[owner[c]]
+        for k in range(n):
+            src = v[cols[k]]
+            wk = w[k, i]
+            for c in range(R):
+                o[c] += src[c] * wk[owner[c]]
+        for k in range(rcols.size):
+            src = rstate[rcols[k]]
+            wk = rw[k, i]
+            for c in range(R):
+                o[c] += src[c] * wk[owner[c]]
+        if scaled:
+            for c in range(R):
+                o[c] *= slope
+
+
+_FEED_FORWARD = (np.zeros((1, 1)), np.zeros(0, dtype=np.intp), np.zeros((0, 1, 1)))  # a feed-forward layer's recurrent arguments
+
 
 class NetworkRows:
     """The rows of a pass, row ``j`` computing network ``index[j]`` of ``batch``; which network a row
@@ -239,15 +364,17 @@ class NetworkRows:
         if index.ndim != 1 or index.size == 0 or index.min() < 0 or index.max() >= batch.P:
             raise ValueError(f"NetworkRows takes a non-empty 1-D array of network indices in 0..{batch.P - 1}")
         self.batch, self.index, self.R = batch, index, index.size
-        self._weights = [w[:, :, index] for w in batch._wt]
-        self._rweights = [r[:, :, index] for r in batch._rwt]
+        self._v = np.empty((batch.n_inputs + sum(batch.sizes), self.R))
+        # Gathered per row for the numpy pass; a compiled pass reads the batch's own through index.
+        gather = batch._sums is None
+        self._weights = [w[:, :, index] for w in batch._wt] if gather else []
+        self._rweights = [r[:, :, index] for r in batch._rwt] if gather else []
         self._terms = []
         for l, (b, w) in enumerate(zip(batch._bias0, self._weights)):
             n_rec = self._rweights[l].shape[0] if self._rweights else 0
             t = np.empty((w.shape[0] + n_rec + 1, b.shape[0], self.R))
             t[0] = b[:, index]
             self._terms.append(t)
-        self._v = np.empty((batch.n_inputs + sum(batch.sizes), self.R))
 
     def assign(self, rows, networks) -> None:
         """Rows ``rows`` (distinct) compute networks ``networks`` from now on."""
@@ -272,6 +399,8 @@ class NetworkRows:
         batch._check_state(state, self.R)
         v = self._v
         v[: batch.n_inputs] = V
+        if batch._sums is not None:
+            return batch._forward_compiled(v, batch._wt, batch._rwt, batch._bias0, state, self.index)
         return batch._forward(v, (self._weights, self._rweights, self._terms), state)
 
 

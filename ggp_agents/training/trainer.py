@@ -61,6 +61,7 @@ from ggp_agents.champion import save_champion
 from ggp_agents.config import atomic_write_text, decode_nonfinite, loads_checked, strict_dumps
 from ggp_agents.envs import TWO_PLAYER, agent_spaces, resolve
 from ggp_agents.evaluation.backends import make_backend, resolve_backend_name
+from ggp_agents.evaluation.batched import BatchedBackend
 from ggp_agents.evaluation.core import EnvTask, EvaluationError, OutOfTime, time_budget
 from ggp_agents.evaluation.serial import RetryingEnv, evaluate_candidate
 from ggp_agents.selfplay import SelfPlayConfig, SelfPlayTask
@@ -71,6 +72,7 @@ from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config
 from ggp_agents.training.files import RunFiles
 from ggp_agents.training.levels import RunLevels
 from ggp_agents.training.lock import LOCK_NAME, RunLock
+from ggp_envs import compiled
 
 __all__ = ["NoChampionError", "TrainResult", "resume", "train"]
 
@@ -484,10 +486,22 @@ class _Run:
         cfg = self.cfg
         if not cfg.heldout_episodes:
             return [], 0
-        runner = RetryingEnv(self.levels.heldout_task.make)  # on a level set: the held-out levels
+        task, seeds = self.levels.heldout_task, self.streams.heldout(cfg.heldout_episodes)  # on a level set: the held-out levels
+        if compiled.ENABLED and task.env.vector and not task.env.two_player:
+            # With the compiled kernels an env with a vector form plays each episode on the batched backend:
+            # the same fitness, bit for bit, and the same retry rule (a champion's long episodes go by guessed rounds).
+            batched = BatchedBackend(task)
+            try:
+                return [float(batched.evaluate([network], [s]).fitnesses[0]) for s in seeds], batched.retries
+            except EvaluationError as e:
+                raise EvaluationError(f"the champion's held-out episodes on {self.env_id}: {e}; champion.json is saved, without held-out "
+                                      "figures") from e
+            finally:
+                batched.close()
+        runner = RetryingEnv(task.make)
         try:
             fitnesses = [runner.run(f"the champion's held-out episode on {self.env_id} (seed {s})", evaluate_candidate, network, [s],
-                                    cfg.fitness_key)[0] for s in self.streams.heldout(cfg.heldout_episodes)]
+                                    cfg.fitness_key)[0] for s in seeds]
         except EvaluationError as e:
             raise EvaluationError(f"{e}; champion.json is saved, without held-out figures") from e
         finally:

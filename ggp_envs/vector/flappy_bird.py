@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ggp_envs import compiled
 from ggp_envs.flappy_bird import (
     ALIVE_REWARD,
     BIRD_R,
@@ -116,6 +117,9 @@ class FlappyBirdVectorEnv(GameVectorEnv):
         # pipes). Returned as a transposed copy, (num_envs, 8) in Fortran order, as CartPole's.
         self._obs = np.zeros((8, n), dtype=np.float32)
         self._dx2_row = np.empty(n)
+        # The step and the observation as compiled kernels (ggp_envs.compiled), the same floats as the numpy code below.
+        self._kernels = (compiled.kernel(_advance_kernel), compiled.kernel(_observe_kernel)) if compiled.ENABLED else None
+        self._passed = np.empty(n, dtype=np.intp)
 
     # -------------------------------------------------------------------- rules
     def _tabulate(self, b):
@@ -155,6 +159,18 @@ class FlappyBirdVectorEnv(GameVectorEnv):
         s.ensure(idx, self._n_pipes)  # room for the next reset or pass
 
     def _advance(self, actions, idx):
+        if self._kernels is not None:
+            s = self._streams
+            reward, dead, passed = np.empty(self.num_envs), np.empty(self.num_envs, dtype=np.bool_), self._passed
+            n = self._kernels[0](
+                self._state, self._pipes, self._score, self._obs, self._needs_reset, s.cur, s.row, self._table_flat, s.size,
+                self._n_pipes, self._gravity, self._flap, self._speed, self._spacing, actions, reward, dead, passed,
+            )
+            if n:
+                s.ensure(passed[:n], self._n_pipes)  # room for the next reset or pass, as _new_pipes
+            if idx.size:
+                self._reset_envs(idx)
+            return reward, dead, None
         y, vy, x = self._state
         # Bird: a flap sets the velocity, otherwise gravity accelerates the fall up to MAX_FALL.
         vy += self._gravity
@@ -193,6 +209,9 @@ class FlappyBirdVectorEnv(GameVectorEnv):
 
     def _observe(self):
         o = self._obs
+        if self._kernels is not None:
+            self._kernels[1](self._state, o, self._dx2)
+            return o.copy().T
         # bird_y, bird_vy and pipe1_dx as the single env computes them: (value - offset) / scale
         v = self._state - _OBS_OFFSET
         v /= _OBS_SCALE
@@ -201,6 +220,49 @@ class FlappyBirdVectorEnv(GameVectorEnv):
         np.maximum(v, _OBS_LOW, out=v)
         np.minimum(v, 1.0, out=o[:3])
         return o.copy().T
+
+    # ------------------------------------------------------- compiled callers
+    def kernel_view(self) -> tuple:
+        """The arrays and numbers a compiled caller reads to step birds itself (ggp_agents' batched
+        backend guesses actions ahead with :func:`bird_step` and :func:`bird_observation`); read only.
+
+        ``(state, pipes, obs, cur, row, table, size, n_pipes, gravity, flap, speed, spacing, dx2,
+        elapsed, max_steps)``: ``state`` ``(3, num_envs)`` bird y, velocity and next pipe x;
+        ``pipes`` each sub-env's next gap limits; ``obs`` ``(8, num_envs)`` float32 whose rows 3, 4,
+        6, 7 are the pipes' entries; draw ``cur[i]`` of buffer row ``row[i]``; ``table`` the pipe
+        table, one row per draw (``row * size + draw``); then the game's numbers; ``elapsed`` each
+        episode's steps; ``max_steps`` the time limit (-1 for none).
+        """
+        s = self._streams
+        return (self._state, self._pipes, self._obs, s.cur, s.row, self._table_flat, s.size, self._n_pipes, self._gravity,
+                self._flap, self._speed, self._spacing, self._dx2, self._elapsed,
+                -1 if self.max_episode_steps is None else self.max_episode_steps)
+
+    def replay(self, idx: np.ndarray, actions: np.ndarray, observations: np.ndarray, lengths: np.ndarray, returns: np.ndarray):
+        """Step sub-env ``idx[j]`` through ``actions[j, :lengths[j]]`` in one compiled call (kernels needed).
+
+        Before step ``t`` the sub-env's observation must equal ``observations[j, t]`` (float32, the
+        observation that action was chosen for): where it does not, the sub-env stops there. It
+        also stops when its episode ends (it then needs a restart, as after :meth:`advance`) and after
+        a pass that needs its drawn-ahead numbers topped up (done here). Each step's reward is added
+        to ``returns[j]``, in step order. Returns ``(steps, terminated, truncated)`` per sub-env:
+        the steps it took and the flags of its last one.
+        """
+        if self._kernels is None:
+            raise RuntimeError("replay needs the compiled kernels (ggp_envs.compiled.ENABLED)")
+        s = self._streams
+        n = idx.size
+        steps = np.zeros(n, dtype=np.int64)
+        terminated, truncated, refill = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
+        compiled.kernel(_replay_kernel)(
+            self._state, self._pipes, self._score, self._obs, self._needs_reset, s.cur, s.row, self._table_flat, s.size,
+            self._n_pipes, self._gravity, self._flap, self._speed, self._spacing, self._dx2, self._elapsed,
+            -1 if self.max_episode_steps is None else self.max_episode_steps,
+            idx, actions, observations, lengths, returns, steps, terminated, truncated, refill,
+        )
+        if refill.any():
+            s.ensure(idx[refill], self._n_pipes)
+        return steps, terminated, truncated
 
     def _info_values(self):
         return (self._score,)
@@ -221,6 +283,119 @@ class FlappyBirdVectorEnv(GameVectorEnv):
             frame=int(self._elapsed[i]),
             np_random=None if env is self.template else s.generator_at(i),  # drawing needs no generator
         )
+
+
+@compiled.helper
+def bird_step(y, vy, x, lo, hi, flap_pressed, gravity, flap, speed):
+    """One step of one bird, as :meth:`FlappyBirdVectorEnv._advance`'s numpy code computes it (the same
+    operations in the same order), for compiled kernels: ``(y, vy, x, dead)`` after the step from bird
+    height ``y``, velocity ``vy``, next pipe ``x`` and its gap limits ``lo``, ``hi`` (a table row's 0, 1)."""
+    vy = vy + gravity
+    if vy > MAX_FALL:
+        vy = MAX_FALL
+    if flap_pressed:
+        vy = flap
+    y = y + vy
+    x = x - speed
+    overlap = x >= PIPE_TOUCH_X and x < BIRD_RIGHT
+    bottom = y + BIRD_R
+    ceiling = lo if overlap else 0.0
+    dead = y - BIRD_R <= ceiling or bottom >= GROUND_Y or (bottom >= hi and overlap)
+    return y, vy, x, dead
+
+
+@compiled.helper
+def bird_observation(y, vy, x, dx2):
+    """Observation entries 0, 1, 2 and 5 (float64, to be stored as float32) of a bird, as
+    :meth:`FlappyBirdVectorEnv._observe`'s numpy code computes them, for compiled kernels."""
+    y = (y - 0.0) / GROUND_Y
+    vy = (vy - 0.0) / VELOCITY_SCALE
+    dx1 = (x - BIRD_X) / WIDTH
+    d2 = dx1 + dx2
+    y = y if y >= 0.0 else 0.0
+    vy = vy if vy >= -1.0 else -1.0
+    return y if y <= 1.0 else 1.0, vy if vy <= 1.0 else 1.0, dx1 if dx1 <= 1.0 else 1.0, d2 if d2 <= 1.0 else 1.0
+
+
+def _advance_kernel(state, pipes, score, obs, needs_reset, cur, row, table, size, n_pipes, gravity, flap, speed, spacing,
+                    actions, reward, dead, passed):
+    """:meth:`FlappyBirdVectorEnv._advance`'s numpy code, sub-env by sub-env (compiled by ggp_envs.compiled).
+    The passes' pipes are looked up here; the indices of the sub-envs that passed go to ``passed``, their
+    count is returned (the caller tops their draws up)."""
+    n_passed = 0
+    for i in range(state.shape[1]):
+        y, vy, x, d = bird_step(state[0, i], state[1, i], state[2, i], pipes[i, 0], pipes[i, 1], actions[i] != 0, gravity, flap, speed)
+        r = DEATH_REWARD if d else ALIVE_REWARD
+        if x < PIPE_TOUCH_X and not d and not needs_reset[i]:
+            score[i] += 1
+            x += spacing
+            r = ALIVE_REWARD + PIPE_REWARD
+            cur[i] += 1
+            _next_pipe(pipes, obs, i, table, row[i] * size + (cur[i] - n_pipes))
+            passed[n_passed] = i
+            n_passed += 1
+        state[0, i] = y
+        state[1, i] = vy
+        state[2, i] = x
+        reward[i] = r
+        dead[i] = d
+    return n_passed
+
+
+@compiled.helper
+def _next_pipe(pipes, obs, i, table, k):
+    pipes[i, 0] = table[k, 0]
+    pipes[i, 1] = table[k, 1]
+    obs[3, i] = table[k, 2]
+    obs[4, i] = table[k, 3]
+    obs[6, i] = table[k, 4]
+    obs[7, i] = table[k, 5]
+
+
+def _observe_kernel(state, obs, dx2):
+    """:meth:`FlappyBirdVectorEnv._observe`'s numpy code for the state rows, sub-env by sub-env (compiled)."""
+    for i in range(state.shape[1]):
+        obs[0, i], obs[1, i], obs[2, i], obs[5, i] = bird_observation(state[0, i], state[1, i], state[2, i], dx2)
+
+
+def _replay_kernel(state, pipes, score, obs, needs_reset, cur, row, table, size, n_pipes, gravity, flap, speed, spacing, dx2,
+                   elapsed, max_steps, idx, actions, observations, lengths, returns, steps, terminated, truncated, refill):
+    """:meth:`FlappyBirdVectorEnv.replay` (compiled): each sub-env's steps as :func:`_advance_kernel` and
+    the base class's time limit make them."""
+    for j in range(idx.size):
+        i = idx[j]
+        for t in range(lengths[j]):
+            o0, o1, o2, o5 = bird_observation(state[0, i], state[1, i], state[2, i], dx2)
+            seen = observations[j, t]
+            if (np.float32(o0) != seen[0] or np.float32(o1) != seen[1] or np.float32(o2) != seen[2] or obs[3, i] != seen[3]
+                    or obs[4, i] != seen[4] or np.float32(o5) != seen[5] or obs[6, i] != seen[6] or obs[7, i] != seen[7]):
+                break
+            y, vy, x, d = bird_step(state[0, i], state[1, i], state[2, i], pipes[i, 0], pipes[i, 1], actions[j, t] != 0,
+                                    gravity, flap, speed)
+            r = DEATH_REWARD if d else ALIVE_REWARD
+            passed = x < PIPE_TOUCH_X and not d
+            if passed:
+                score[i] += 1
+                x += spacing
+                r = ALIVE_REWARD + PIPE_REWARD
+                cur[i] += 1
+                _next_pipe(pipes, obs, i, table, row[i] * size + (cur[i] - n_pipes))
+            state[0, i] = y
+            state[1, i] = vy
+            state[2, i] = x
+            returns[j] += r
+            elapsed[i] += 1
+            steps[j] = t + 1
+            cut = max_steps >= 0 and elapsed[i] >= max_steps
+            if d or cut:
+                terminated[j] = d
+                truncated[j] = cut
+                needs_reset[i] = True
+                break
+            if passed and cur[i] > size - n_pipes:
+                refill[j] = True
+                break
+        obs[0, i], obs[1, i], obs[2, i], obs[5, i] = bird_observation(state[0, i], state[1, i], state[2, i], dx2)
 
 
 _START = np.array([START_Y, 0.0, float(FIRST_PIPE_X)])

@@ -20,7 +20,7 @@ from ggp_agents.evaluation import EnvTask, FitnessKeyError, SerialBackend
 from ggp_agents.evaluation.backends import make_backend
 from ggp_agents.evaluation.batched import SLOTS, TAIL, BatchedBackend
 from ggp_agents.neat import NEAT, NEATConfig
-from ggp_agents.network import Network, stack
+from ggp_agents.network import ACTIVATIONS, Network, stack
 from ggp_agents.training import generation_seeds
 
 TIMING = ("evals_per_s", "steps_per_s", "seconds", "elapsed")
@@ -46,7 +46,7 @@ def evolved_populations(algorithm: str, n_inputs: int, n_outputs: int, generatio
 
 # --------------------------------------------------------------- forward passes
 @pytest.mark.parametrize("algorithm", ["neat", "cne"])
-def test_batched_forward_pass_equals_each_networks_activate_bitwise(algorithm):
+def test_batched_forward_pass_equals_each_networks_activate_bitwise(algorithm, kernels):
     rng = np.random.default_rng(1)
     *_, networks = evolved_populations(algorithm, 6, 3, generations=12, pop_size=40)
     if algorithm == "neat":  # padding differs from network to network
@@ -65,7 +65,37 @@ def test_batched_forward_pass_equals_each_networks_activate_bitwise(algorithm):
         np.testing.assert_array_equal(picked[r, 0], networks[p].activate(X[p, 0]))
 
 
-def test_forward_passes_agree_on_zero_weights_and_negative_zero_biases():
+def random_layered_networks(n: int, n_in: int, n_out: int, hidden: str, output: str, seed: int) -> list[Network]:
+    """Random layered networks: skip connections, layers of one node, zero columns, weights of any scale."""
+    rng = np.random.default_rng(seed)
+    networks = []
+    for _ in range(n):
+        sizes, weights, biases = [int(k) for k in rng.integers(1, 4, size=rng.integers(0, 5))] + [n_out], [], []
+        cols = n_in
+        for size in sizes:
+            w = rng.normal(size=(cols, size)) * rng.choice([0.5, 3.0, 20.0])
+            w[rng.random(w.shape) < 0.4] = 0.0
+            weights.append(w)
+            biases.append(rng.normal(size=size))
+            cols += size
+        networks.append(Network(n_in, n_out, tuple(weights), tuple(biases), hidden, output))
+    return networks
+
+
+@pytest.mark.parametrize("activation", sorted(ACTIVATIONS))
+def test_every_activation_on_deep_layered_networks_gives_each_networks_own_bits(activation, kernels):
+    # Large inputs that saturate the sigmoids, many seeds: the batched pass (compiled or numpy) gives
+    # Network.activate's bits.
+    for seed in range(12):
+        rng = np.random.default_rng(100 + seed)
+        networks = random_layered_networks(7, 5, 3, activation, activation, seed)
+        X = rng.normal(size=(len(networks), 6, 5)) * rng.choice([1.0, 10.0])
+        out = stack(networks).activate(X)
+        for p, net in enumerate(networks):
+            assert out[p].tobytes() == np.stack([net.activate(x) for x in X[p]]).tobytes(), (seed, p)
+
+
+def test_forward_passes_agree_on_zero_weights_and_negative_zero_biases(kernels):
     # -0.0 biases, zero weights and identity activations: where a sum's sign of zero could differ
     w0 = np.array([[0.0, 1.5], [0.0, -2.0]])
     w1 = np.array([[0.0], [0.0], [0.0], [-0.0]])
@@ -123,24 +153,71 @@ def assert_same_evaluations(task: EnvTask, algorithm: str, generations: int = 4,
 
 @pytest.mark.parametrize("algorithm", ["neat", "cne"])
 @pytest.mark.parametrize("env_id", list(ENVS))
-def test_batched_and_serial_backends_give_identical_fitnesses_and_steps(env_id, algorithm):
+def test_batched_and_serial_backends_give_identical_fitnesses_and_steps(env_id, algorithm, kernels):
     backend = assert_same_evaluations(EnvTask(env_id, ENVS[env_id]), algorithm)
     assert backend.vectorized == env_id.startswith("ggp/")
 
 
 @pytest.mark.parametrize("tail", [0, 5, 10**6], ids=["vector-only", "short-tail", "single-envs-only"])
 @pytest.mark.parametrize("env_id", ["ggp/FlappyBird-v0", "ggp/Pong-v0"])
-def test_every_tail_gives_the_serial_fitnesses(tail, env_id):
+def test_every_tail_gives_the_serial_fitnesses(tail, env_id, kernels):
     # A short time limit: episodes are cut on the vector env, after the hand-off and on single envs.
     task = EnvTask(env_id, {"max_episode_steps": 70, **ENVS[env_id]})
     assert_same_evaluations(task, "neat", generations=4, tail=tail)
 
 
+def always_misguessed_network() -> Network:
+    """A Flappy Bird network whose two outputs tie exactly under numpy's np.tanh (so it never flaps) but
+    not under libm's math.tanh, which the guessed rounds guess with: every guess of it is wrong."""
+    import math
+
+    x = next(x for x in np.random.default_rng(0).normal(size=10_000) if math.tanh(x) < np.tanh(np.array([x]))[0])
+    c = float(np.tanh(np.array([x]))[0])
+    w1 = np.zeros((9, 2))
+    w1[8, 0] = 1.0  # output 0 = -c + hidden, output 1 = 0.0
+    return Network(8, 2, (np.zeros((8, 1)), w1), (np.array([x]), np.array([-c, 0.0])), "tanh", "identity")
+
+
+@pytest.mark.parametrize("round_steps", [3, 128])
+def test_guessed_rounds_give_the_serial_fitnesses_with_wrong_guesses_and_short_rounds(round_steps, monkeypatch):
+    from ggp_agents.evaluation import guess
+    from ggp_envs import compiled
+
+    if not compiled.ENABLED:
+        pytest.skip("guessed rounds need the compiled kernels (numba)")
+    task = EnvTask("ggp/FlappyBird-v0", {"max_episode_steps": 300})
+    networks = [always_misguessed_network(), *random_layered_networks(20, 8, 2, "tanh", "identity", seed=5), always_misguessed_network()]
+    serial, batched = SerialBackend(task), BatchedBackend(task)
+    monkeypatch.setattr(guess, "ROUND", round_steps)
+    played = {"rounds": 0}
+    rounds = guess.guessed_rounds
+
+    def counted(*args):
+        played["rounds"] += 1
+        return rounds(*args)
+
+    monkeypatch.setattr(guess, "guessed_rounds", counted)
+    try:
+        for g in range(2):
+            seeds = generation_seeds(3, g, 2)
+            expected, got = serial.evaluate(networks, seeds), batched.evaluate(networks, seeds)
+            assert got.fitnesses.tobytes() == expected.fitnesses.tobytes()
+            assert got.steps == expected.steps
+    finally:
+        serial.close()
+        batched.close()
+    assert played["rounds"] == 2  # every generation's tail went by guessed rounds
+
+
 def test_the_tail_hands_over_live_episodes_and_plays_them_unwrapped(monkeypatch):
     from gymnasium.wrappers import TimeLimit
 
+    from ggp_envs import compiled
     from ggp_envs.flappy_bird import FlappyBirdEnv
     from ggp_envs.vector import FlappyBirdVectorEnv
+
+    # the numpy code's tail (with the compiled kernels, feed-forward networks play it in guessed rounds)
+    monkeypatch.setattr(compiled, "ENABLED", False)
 
     calls = {"export": 0, "step": 0, "wrapped": 0}
     export, step, wrapped = FlappyBirdVectorEnv.export, FlappyBirdEnv.step, TimeLimit.step
@@ -190,7 +267,7 @@ def test_envs_without_a_vector_form_queue_their_episodes_on_slots_and_give_the_s
 
 @pytest.mark.parametrize("tail", [0, TAIL])
 @pytest.mark.parametrize("env_id", ["ggp/FlappyBird-v0", "ggp/Pong-v0", "ggp/Snake-v0"])
-def test_time_limits_hit_mid_queue_give_the_serial_fitnesses(env_id, tail, monkeypatch):
+def test_time_limits_hit_mid_queue_give_the_serial_fitnesses(env_id, tail, monkeypatch, kernels):
     # A short time limit cuts episodes in slots that then start the next queued episode; a
     # restarted slot's step count and return start again from 0.
     from ggp_envs.vector import GameVectorEnv
@@ -210,7 +287,7 @@ def test_time_limits_hit_mid_queue_give_the_serial_fitnesses(env_id, tail, monke
     assert cut["mid-queue"] >= 3
 
 
-def test_network_rows_compute_each_rows_network_bitwise_and_follow_assign():
+def test_network_rows_compute_each_rows_network_bitwise_and_follow_assign(kernels):
     from ggp_agents.network import NetworkRows
 
     rng = np.random.default_rng(3)
@@ -239,7 +316,7 @@ def test_plain_time_limit_reads_gym_makes_wrappers_and_refuses_others():
     assert plain_time_limit(gym.wrappers.RecordEpisodeStatistics(gym.make("CartPole-v1"))) == (False, None)
 
 
-def test_argmaxes_are_numpys_argmax_with_ties_and_nans():
+def test_argmaxes_are_numpys_argmax_with_ties_and_nans(kernels):
     from ggp_agents.evaluation.rollout import argmax0, argmax_list
 
     rng = np.random.default_rng(3)
@@ -253,7 +330,7 @@ def test_argmaxes_are_numpys_argmax_with_ties_and_nans():
         assert [argmax_list(column) for column in clean.T.tolist()] == clean.argmax(axis=0).tolist()
 
 
-def test_activate_columns_is_activate_feature_major():
+def test_activate_columns_is_activate_feature_major(kernels):
     rng = np.random.default_rng(2)
     *_, networks = evolved_populations("neat", 5, 2, generations=10, pop_size=30)
     batch = stack(networks)
