@@ -153,10 +153,10 @@ class RayBackend:
                         f"than timeout={self.timeout:g} s and was stopped; a step that never returns (or a far too small "
                         "timeout) does this"
                     )
-                if self._actors[i] is actor:
+                if self._actors[i] is actor:  # one retry per actor lost, however many of its calls were queued
                     self._replace(i)
                     last[i] = 0.0
-                self.retries += 1
+                    self.retries += 1
                 pending.extendleft(((c,), True) for c in reversed(indices))
                 continue
             for ref in done:
@@ -172,10 +172,10 @@ class RayBackend:
                             f"evaluating candidate {indices[0]} on {self.task.env_id} failed twice: its Ray actor failed "
                             f"({type(e).__name__}: {first_line}){hint}"
                         ) from None
-                    if self._actors[i] is actor:  # not yet replaced for another of its calls
+                    if self._actors[i] is actor:  # not yet replaced for another of its calls: one retry per actor lost
                         self._replace(i)
                         last[i] = 0.0
-                    self.retries += 1
+                        self.retries += 1
                     pending.extendleft(((c,), True) for c in reversed(indices))
                     continue
                 self._answered.add(id(actor))

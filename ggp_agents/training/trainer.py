@@ -628,7 +628,8 @@ def _refuse_existing(run_dir: Path) -> None:
     if run_dir.exists() and not run_dir.is_dir():
         raise FileExistsError(f"{run_dir} is a file, not a directory: choose a new directory with --out (out=)")
     if not (run_dir / "config.json").exists():
-        others = sorted(p.name for p in run_dir.iterdir() if p.name != LOCK_NAME) if run_dir.is_dir() else []
+        own = lambda p: p.name == LOCK_NAME or (p.name == "checkpoints" and p.is_dir() and not any(p.iterdir()))  # noqa: E731
+        others = sorted(p.name for p in run_dir.iterdir() if not own(p)) if run_dir.is_dir() else []  # ggp's own leftovers aside
         if others:
             shown = ", ".join(repr(n) for n in others[:3]) + (f" and {len(others) - 3} more" if len(others) > 3 else "")
             raise FileExistsError(f"{run_dir} is not empty ({shown}) and holds no ggp run: a run writes config.json, log.jsonl, "

@@ -153,18 +153,24 @@ def test_an_evaluation_in_this_process_is_cut_between_two_steps_and_the_backend_
         backend.close()
 
 
-def test_the_vector_phase_of_the_batched_backend_is_cut_too():
+@pytest.mark.parametrize("pop_size, checks", [(100, 3), (20, 0)])  # 200 episodes: the vector phase; 40: guessed rounds with kernels
+def test_the_vector_phase_and_the_guessed_rounds_of_the_batched_backend_are_cut_too(kernels, pop_size, checks):
     from ggp_agents.neat import NEATConfig as C
 
     task = EnvTask("ggp/FlappyBird-v0")
     backend = make_backend("batched", task)
     env, adapter = task.make()
     env.close()
-    strategy = NEAT(C(pop_size=20), adapter.n_inputs, adapter.n_outputs, seed=0)
+    strategy = NEAT(C(pop_size=pop_size), adapter.n_inputs, adapter.n_outputs, seed=0)
     networks = [strategy.network(c) for c in strategy.ask()]
     try:
-        with time_budget(1.0, _counter(3)), pytest.raises(OutOfTime):
+        with time_budget(1.0, _counter(checks)), pytest.raises(OutOfTime):
             backend.evaluate(networks, [1, 2])
+        serial = make_backend("serial", task)
+        reference = serial.evaluate(networks, [1, 2])
+        serial.close()
+        again = backend.evaluate(networks, [1, 2])  # and the backend stays exact
+        assert again.fitnesses.tolist() == reference.fitnesses.tolist() and again.steps == reference.steps
     finally:
         backend.close()
 
