@@ -544,7 +544,7 @@ def test_a_run_directory_must_be_new_or_empty_so_no_one_elses_files_are_written_
     with pytest.raises(FileExistsError, match="holds a config.json but no checkpoint"):
         train("CartPole-v1", "neat", pop_size=6, generations=1, heldout_episodes=0, out=mine)
     (mine / "config.json").unlink()
-    with pytest.raises(FileExistsError, match=r"is not empty \('checkpoints', 'data.csv', 'notes.txt'\) and holds no ggp run"):
+    with pytest.raises(FileExistsError, match=r"is not empty \('data.csv', 'notes.txt'\) and holds no ggp run"):
         train("CartPole-v1", "neat", pop_size=6, generations=1, heldout_episodes=0, out=mine)
     assert {p.name: p.read_bytes() for p in mine.rglob("*") if p.is_file()} == {k: v for k, v in before.items() if k != "config.json"}
     a_file = tmp_path / "a_file"
