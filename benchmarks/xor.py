@@ -47,7 +47,7 @@ from ggp_agents.config import atomic_write_text
 from ggp_agents.problems.xor import XOR_INPUTS, XOR_TARGETS, evaluate_xor, solve_xor
 from ggp_agents.training import TrainConfig
 from ggp_agents.training.files import RunFiles
-from ggp_agents.training.trainer import log_row
+from ggp_agents.training.result import log_row
 
 DEFAULT_NEAT_PYTHON_CONFIG = Path(__file__).resolve().parents[2] / "shared/reference/neat-python/config-xor-feedforward"
 THRESHOLD = 3.9

@@ -277,7 +277,7 @@ def cmd_train(args) -> int:
     config = _algorithm_config(algorithm, args.config, args.pop_size)
     out = args.out
     if out is None:  # say where the run goes before it starts (the summary says it again at the end)
-        from ggp_agents.training.trainer import default_run_dir
+        from ggp_agents.training.run_dir import default_run_dir
 
         out = default_run_dir(args.env_id, algorithm, settings.get("seed", _train_fields()["seed"].default))
         print(f"run directory: {out} (--out DIR chooses another)", flush=True)

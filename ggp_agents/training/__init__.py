@@ -5,6 +5,9 @@
 - :mod:`~ggp_agents.training.champion_policy`: the champion, chosen on validation seeds, and the
   confirmation of the fitness threshold on fresh seeds;
 - :mod:`~ggp_agents.training.files`: config.json, log.jsonl, checkpoints;
+- :mod:`~ggp_agents.training.run_dir`: where a run writes (the default directory, new or empty ones only);
+- :mod:`~ggp_agents.training.levels`: level sets, trained on and held out;
+- :mod:`~ggp_agents.training.result`: :class:`TrainResult` and the log row of a generation;
 - :mod:`~ggp_agents.training.trainer`: :func:`train`, :func:`resume` and the loop.
 """
 

@@ -47,12 +47,9 @@ import dataclasses
 import json
 import math
 import os
-import re
 import time
 import uuid
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -71,7 +68,10 @@ from ggp_agents.training.champion_policy import ChampionPolicy, top_candidates
 from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config
 from ggp_agents.training.files import RunFiles
 from ggp_agents.training.levels import RunLevels
-from ggp_agents.training.lock import LOCK_NAME, RunLock
+from ggp_agents.training.lock import RunLock
+from ggp_agents.training.progress import progress_bar
+from ggp_agents.training.result import NoChampionError, TrainResult, log_row
+from ggp_agents.training.run_dir import check_same_levels, default_run_dir, os_error, os_reason, refuse_existing
 from ggp_envs import compiled
 
 __all__ = ["NoChampionError", "TrainResult", "resume", "train"]
@@ -82,105 +82,9 @@ __all__ = ["NoChampionError", "TrainResult", "resume", "train"]
 _EARLIER_SETTINGS = {"validation_top": 0, "confirmation_episodes": 0, "max_episode_steps": None, "cover_levels": False}
 
 
-class NoChampionError(EvaluationError):
-    """A run ended without a champion: no candidate had a finite fitness, or the time limit passed
-    before the first generation finished."""
-
-
-@dataclass
-class TrainResult:
-    """What a run produced.
-
-    ``fitness`` is the champion's training fitness, ``validation`` its mean on the validation
-    seeds it was chosen on, ``confirmation`` its mean on the confirmation seeds (None when not
-    measured); ``solved`` is True only when the held-out mean reaches ``threshold``, None when there
-    is no threshold or no held-out figure. ``retries``: the evaluations the backend tried again after
-    a failure over the whole run (resumes included); ``heldout_retries``: the held-out episodes'.
-    """
-
-    champion: Any
-    network: Any
-    fitness: float
-    heldout_mean: float
-    heldout_std: float
-    generations: int
-    evaluations: int
-    env_steps: int
-    elapsed: float
-    stopped_by: str
-    run_dir: Path
-    threshold: float | None = None
-    validation: float | None = None
-    confirmation: float | None = None
-    solved: bool | None = None
-    heldout_retries: int = 0
-    levels: dict | None = None  # the training, validation and held-out levels (RunLevels.record), None without a level set
-    retries: int = 0
-
-    def summary(self) -> dict:
-        return {
-            "fitness": self.fitness,
-            "champion_validation": self.validation,
-            "champion_confirmation": self.confirmation,
-            "heldout_mean": self.heldout_mean,
-            "heldout_std": self.heldout_std,
-            "heldout_retries": self.heldout_retries,
-            "retries": self.retries,
-            "threshold": self.threshold,
-            "solved": self.solved,
-            "generations": self.generations,
-            "evaluations": self.evaluations,
-            "env_steps": self.env_steps,
-            "elapsed": self.elapsed,
-            "stopped_by": self.stopped_by,
-            "levels": self.levels,
-        }
-
-
 def _selfplay_config(value):
     """A SelfPlayConfig from an instance, a dict of fields or a .toml/.json path; None stays None."""
     return None if value is None else SelfPlayConfig.coerce(value, "selfplay")
-
-
-def default_run_dir(env_id: str, algorithm: str, seed: int) -> Path:
-    """Where a run goes without ``out``: ``runs/<env>-<algorithm>-seed<seed>-<time>``."""
-    name = re.sub(r"[^A-Za-z0-9_.-]+", "-", env_id.split(":")[-1]).strip("-")
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    return Path("runs") / f"{name}-{algorithm}-seed{seed}-{stamp}"
-
-
-def log_row(generation: int, networks, result, seconds: float, metrics: dict, totals: dict) -> dict:
-    """A generation's line of ``log.jsonl``: its fitness figures, the champion's (training, validation,
-    confirmation, and whether that confirms the threshold: None without confirmation), the
-    strategy's metrics, network sizes, the run's totals and rates, and ``retries``: the evaluations
-    the backend tried again in this generation (training, validation and confirmation)."""
-    f = np.asarray(result.fitnesses, dtype=np.float64)
-    finite = f[np.isfinite(f)]
-    stat = (lambda fn: float(fn(finite))) if finite.size else (lambda fn: float("nan"))
-    return {
-        "generation": generation,
-        "best": stat(np.max),
-        "mean": stat(np.mean),
-        "std": stat(np.std),
-        "min": stat(np.min),
-        "best_so_far": totals["best_so_far"],
-        "champion_fitness": totals["champion_fitness"],
-        "champion_validation": totals["champion_validation"],
-        "champion_confirmation": totals["champion_confirmation"],
-        "threshold_confirmed": totals["threshold_confirmed"],
-        "species": metrics.get("species"),
-        "species_sizes": metrics.get("species_sizes"),
-        "compatibility_threshold": metrics.get("compatibility_threshold"),
-        "hidden_nodes_mean": float(np.mean([n.n_nodes - n.n_outputs for n in networks])),
-        "connections_mean": float(np.mean([n.n_connections for n in networks])),
-        "evaluations": totals["evaluations"],
-        "env_steps": totals["env_steps"],
-        "retries": totals["retries"],
-        "evals_per_s": len(networks) / seconds if seconds > 0 else None,
-        "steps_per_s": result.steps / seconds if seconds > 0 else None,
-        "seconds": seconds,
-        "elapsed": totals["elapsed"],
-    }
 
 
 class _Run:
@@ -261,7 +165,7 @@ class _Run:
         except OSError as e:
             if self._written is None:
                 raise  # a new run's first checkpoint: start() says what to do
-            raise _os_error(e, f"cannot write the checkpoint of generation {generation} in {self.files.checkpoint_dir} ({_why(e)}); "
+            raise os_error(e, f"cannot write the checkpoint of generation {generation} in {self.files.checkpoint_dir} ({os_reason(e)}); "
                             f"the run is saved up to its checkpoint of generation {self._written}: make room and continue with "
                             f"`ggp resume {self.run_dir}`") from None
         self._written = generation
@@ -281,7 +185,7 @@ class _Run:
                     path.unlink()
                 except OSError:
                     pass
-            raise _os_error(e, f"cannot write the run's first files in {self.run_dir} ({_why(e)}); no checkpoint was written, so "
+            raise os_error(e, f"cannot write the run's first files in {self.run_dir} ({os_reason(e)}); no checkpoint was written, so "
                             "there is nothing to resume: make room (or fix the permissions) and start again with the same "
                             "`ggp train` command") from None
 
@@ -365,7 +269,7 @@ class _Run:
                 backend.close()
                 raise ValueError(f"{self.files.loaded_from}: field 'backend' is not a {backend.name} state this ggp reads: {e}") from None
         self.snapshot()
-        bar = _progress(cfg, self.progress, strategy.generation)
+        bar = progress_bar(cfg, self.progress, strategy.generation)
         stopped_by = None
         try:
             while (stopped_by := self.stop_reason()) is None:
@@ -529,37 +433,6 @@ class _Run:
         )
 
 
-class _Progress:
-    """A tqdm bar: generation, best and mean fitness, species, evaluations per second."""
-
-    def __init__(self, cfg: TrainConfig, start: int):
-        from tqdm.auto import tqdm
-
-        self.bar = tqdm(total=cfg.generations, initial=start, unit="gen", dynamic_ncols=True, leave=True)
-        self.cfg = cfg
-
-    def update(self, row: dict, elapsed: float) -> None:
-        post = {"best": f"{row['best']:.4g}", "mean": f"{row['mean']:.4g}", "evals/s": f"{row['evals_per_s'] or 0:.0f}"}
-        if row["species"] is not None:
-            post["species"] = row["species"]
-        if self.cfg.time_limit is not None:
-            post["left"] = f"{max(0.0, self.cfg.time_limit - elapsed):.0f}s"
-        self.bar.set_postfix(post, refresh=False)
-        self.bar.update(1)
-
-    def close(self) -> None:
-        self.bar.close()
-
-
-def _progress(cfg: TrainConfig, enabled: bool, start: int):
-    if not enabled:
-        return None
-    try:
-        return _Progress(cfg, start)
-    except ImportError:  # tqdm is a dependency; without it, train quietly
-        return None
-
-
 def train(
     env_id: str,
     algorithm: str = "neat",
@@ -603,11 +476,11 @@ def train(
             raise ValueError(f"heldout_env_kwargs must be a dict of env arguments overriding env_kwargs (or None), got {heldout_env_kwargs!r:.80}")
         heldout_env_kwargs = _as_written(heldout_env_kwargs)
     run_dir = Path(out) if out is not None else default_run_dir(env_id, cfg.algorithm, cfg.seed)
-    _refuse_existing(run_dir)
+    refuse_existing(run_dir)
     run = _Run(RunFiles(run_dir, uuid.uuid4().hex), env_id, env_kwargs, cfg, algo_cfg, progress, _selfplay_config(selfplay),
                heldout_env_kwargs)
     with RunLock(run_dir):
-        _refuse_existing(run_dir)  # again, under the lock: another train may have started it meanwhile
+        refuse_existing(run_dir)  # again, under the lock: another train may have started it meanwhile
         run.start()  # config.json and the generation-0 checkpoint, or neither
         return run.loop()
 
@@ -619,39 +492,6 @@ def _as_written(env_kwargs: dict) -> dict:
         return decode_nonfinite(json.loads(strict_dumps(env_kwargs)))
     except (TypeError, ValueError) as e:
         raise ValueError(f"env_kwargs must be JSON data (numbers, strings, booleans, lists, objects) to be saved with the run: {e}") from None
-
-
-def _refuse_existing(run_dir: Path) -> None:
-    """A run directory must be new or empty: a FileExistsError for one holding a run (or what is left
-    of one), a file, or a directory with other things in it (config.json, log.jsonl and the rest
-    would be written among, or over, someone else's files)."""
-    if run_dir.exists() and not run_dir.is_dir():
-        raise FileExistsError(f"{run_dir} is a file, not a directory: choose a new directory with --out (out=)")
-    if not (run_dir / "config.json").exists():
-        own = lambda p: p.name == LOCK_NAME or (p.name == "checkpoints" and p.is_dir() and not any(p.iterdir()))  # noqa: E731
-        others = sorted(p.name for p in run_dir.iterdir() if not own(p)) if run_dir.is_dir() else []  # ggp's own leftovers aside
-        if others:
-            shown = ", ".join(repr(n) for n in others[:3]) + (f" and {len(others) - 3} more" if len(others) > 3 else "")
-            raise FileExistsError(f"{run_dir} is not empty ({shown}) and holds no ggp run: a run writes config.json, log.jsonl, "
-                                  f"summary.json, champion.json and checkpoints/ into its directory, so choose a new or empty one "
-                                  f"with --out (out=)")
-        return
-    if not any((run_dir / "checkpoints").glob("checkpoint-*.json")):
-        raise FileExistsError(f"{run_dir} holds a config.json but no checkpoint (the run stopped before it wrote one): there is "
-                              f"nothing to resume; remove {run_dir} or choose another --out, and start again")
-    raise FileExistsError(f"{run_dir} already holds a run; continue it with `ggp resume {run_dir}` or choose another --out")
-
-
-def _why(e: OSError) -> str:
-    """What an OSError says, without its file name (the message names the place)."""
-    return e.strerror or str(e)
-
-
-def _os_error(e: OSError, message: str) -> OSError:
-    """An OSError with ``message`` and ``e``'s errno (``str`` of it is the message alone)."""
-    error = OSError(message)
-    error.errno = e.errno
-    return error
 
 
 def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> TrainResult:
@@ -688,38 +528,13 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> T
         checkpoint = files.latest_checkpoint()
         run = _Run(files, meta["env_id"], meta["env_kwargs"], cfg, algo_cfg, progress, selfplay_cfg,
                    meta.get("heldout_env_kwargs") or {})  # none recorded: a run from before level sets, held out on its training env
-        _check_same_levels(meta.get("levels"), run.level_record, where)
+        check_same_levels(meta.get("levels"), run.level_record, where)
         if "fitness_threshold" not in overrides:
             run.threshold = meta.get("fitness_threshold", run.threshold)
         run.restore(checkpoint)
         if overrides:
             run.write_config()
         return run.loop()
-
-
-def _check_same_levels(recorded, now: dict | None, where: Path) -> None:
-    """A ValueError if the levels the env plays now are not the ones config.json recorded when the run
-    started (a level file edited, moved or replaced since): the resumed run would not be the same run.
-    A config.json from before level sets records none, and is not checked."""
-    if not isinstance(recorded, dict):
-        return
-    now = now or {}
-    for part in ("training", "heldout"):
-        before, after = recorded.get(part), now.get(part)
-        if before == after:
-            continue
-        def named(d) -> str:
-            if not isinstance(d, dict):
-                return "no level set"
-            items = d.get("levels")
-            if isinstance(items, list):
-                return "; ".join(f"{i.get('level')!r} sha256 {i.get('sha256')}" if isinstance(i, dict) else repr(i) for i in items)
-            return str(d.get("summary", "?"))
-        raise ValueError(
-            f"{where}: the {part} levels are not the ones this run started with: it recorded {named(before)}, the env now plays "
-            f"{named(after)}. A level file was changed, moved or replaced since, so a resume would not continue the same run: "
-            f"put the run's levels back, or start a new run with `ggp train`"
-        )
 
 
 def _from_file(make, path: Path, field: str):
