@@ -69,11 +69,18 @@ class GameEnv(gym.Env):
         self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
         self._canvas: Canvas | None = None  # made on first use
         self._ended_warned = False
+        self._started = False  # an episode was set up by reset (or a loaded state)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Seed ``self.np_random`` (subclasses call this first, then draw their start from it)."""
         super().reset(seed=seed, options=options)
         self._ended_warned = False
+        self._started = True
+
+    def _not_started(self) -> gym.error.ResetNeeded:
+        """The error of a ``step`` before the first ``reset`` (a game whose state exists only after a
+        reset starts "ended" and raises this from its ended branch: no cost on the hot path)."""
+        return gym.error.ResetNeeded(f"{type(self).__name__}: call reset() before step() (there is no episode yet)")
 
     # ------------------------------------------------------------------ actions
     def _action_index(self, action) -> int:
@@ -116,6 +123,7 @@ class GameEnv(gym.Env):
         if np_random is not None:
             self.np_random = np_random
         self._ended_warned = False
+        self._started = True
 
     # ---------------------------------------------------------------- rendering
     @property

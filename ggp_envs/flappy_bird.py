@@ -207,7 +207,7 @@ class FlappyBirdEnv(GameEnv):
         self.passed_gap_top: float | None = None  # the pipe passed last (still drawn while on screen)
         self.score = 0
         self.frame = 0
-        self.done = False
+        self.done = True  # no episode before the first reset (step raises ResetNeeded)
         self._obs = None  # the observation of the current state
 
     # -------------------------------------------------------------------- rules
@@ -262,6 +262,8 @@ class FlappyBirdEnv(GameEnv):
         if type(action) is not int or not 0 <= action <= 1:
             action = self._action_index(action)
         if self.done:
+            if not self._started:
+                raise self._not_started()
             return self._finished_step(self._obs, True, False, {"score": self.score})
         self.frame += 1
 

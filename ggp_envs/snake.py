@@ -214,7 +214,7 @@ class SnakeEnv(GameEnv):
         self.score = 0
         self.steps_since_food = 0
         self._done = (False, False)  # (terminated, truncated) of the last step
-        self._over = False
+        self._over = True  # no episode before the first reset (step raises ResetNeeded)
         self._last_obs = None
 
     # ------------------------------------------------------------------ cells
@@ -286,6 +286,8 @@ class SnakeEnv(GameEnv):
         # Python ints in range skip the general check (the hot path of a rollout).
         turn = (action if type(action) is int and 0 <= action < 3 else self._action_index(action)) - 1
         if self._over:
+            if not self._started:
+                raise self._not_started()
             info = {"score": self.score, "length": len(self.body)}
             return self._finished_step(self._last_obs, *self._done, info)
         h = self.heading = (self.heading + turn) & 3

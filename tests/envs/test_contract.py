@@ -246,3 +246,13 @@ def test_rgb_array_frame_equals_the_canvas_pixels(env_id):
     frame = env.render()
     canvas = env.unwrapped.canvas.surface
     np.testing.assert_array_equal(frame, np.transpose(pygame.surfarray.array3d(canvas), (1, 0, 2)))
+
+
+@pytest.mark.parametrize("env_id", ["ggp/FlappyBird-v0", "ggp/Snake-v0"])
+def test_an_unwrapped_game_stepped_before_reset_says_so(env_id):
+    env = gym.make(env_id).unwrapped  # without gym.make's order check
+    with pytest.raises(gym.error.ResetNeeded, match=r"call reset\(\) before step\(\)"):
+        env.step(0)
+    env.reset(seed=0)
+    env.step(0)  # and plays once reset
+    env.close()
