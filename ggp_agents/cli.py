@@ -409,6 +409,26 @@ def _find_champion(text: str):
         raise UsageError(str(e)) from None
 
 
+def _played_env_kwargs(args, champion) -> dict | None:
+    """The env arguments ``ggp eval`` plays a champion with: its own (None), ``--env-arg`` changes to
+    them, or its recorded held-out levels (``--heldout-levels``)."""
+    changes, heldout = getattr(args, "env_arg", None), getattr(args, "heldout_levels", False)
+    if changes and heldout:
+        raise UsageError("--env-arg and --heldout-levels are two ways to choose the env: give one")
+    if heldout:
+        held = ((champion.data.get("levels") or {}).get("heldout") or {}).get("env_kwargs")
+        if held is None:
+            raise UsageError(f"argument --heldout-levels: {champion.path} records no held-out levels (its run trained on an env "
+                             "without a level set, or before level sets); give the levels with --env-arg")
+        return dict(held)
+    if not changes:
+        return None
+    try:
+        return {**champion.env_kwargs, **parse_env_args(changes)}
+    except ValueError as e:
+        raise UsageError(f"argument --env-arg: {e}") from None
+
+
 def _play_episodes(args, render_mode: str | None, champion=None) -> tuple[list[float], list[list[str]], list[str]]:
     """Play ``args.episodes`` episodes of ``args.champion``: the fitnesses and a table of them.
 
@@ -427,10 +447,19 @@ def _play_episodes(args, render_mode: str | None, champion=None) -> tuple[list[f
     kwargs = f" {champion.env_kwargs}" if champion.env_kwargs else ""
     print(f"{champion.path}: {d['algorithm']} champion for {champion.env_id}{kwargs}, "
           f"trained {_plural(d.get('generation', '?'), 'generation')}, training fitness {_num(d['fitness'])}")
+    env_kwargs = _played_env_kwargs(args, champion)
+    if env_kwargs is not None:
+        print(f"playing {champion.env_id} with {env_kwargs}")
 
     def make():
-        env, adapter = champion.make_env(render_mode=render_mode)
+        env, adapter = champion.make_env(render_mode=render_mode, env_kwargs=env_kwargs)
         return _EpisodeRecorder(env), adapter
+
+    if env_kwargs is not None:
+        try:
+            make()[0].close()  # bad arguments, or spaces the champion cannot play, before any episode
+        except ValueError as e:
+            raise UsageError(f"{'argument --heldout-levels' if args.heldout_levels else 'argument --env-arg'}: {e}") from None
 
     runner = RetryingEnv(make)  # as training does: an episode that raises is played once more on a fresh env, then reported
     fitnesses, rows = [], []
@@ -640,6 +669,12 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--versus", metavar="OPPONENT", help="for a two-player id (ggp/pong_v0): 'computer' or a champion takes "
                            "the right paddle (default: two people, W/S and the arrows)")
             p.add_argument("--env-arg", action="append", metavar="KEY=VALUE", help="a keyword argument for the env you play, repeatable")
+        else:
+            p.add_argument("--env-arg", action="append", metavar="KEY=VALUE",
+                           help="play the champion on its env with this argument changed (e.g. level=2: a level it never trained "
+                           "on), repeatable; the spaces must stay the champion's")
+            p.add_argument("--heldout-levels", action="store_true",
+                           help="play the champion's held-out levels, as its run recorded them (champion.json's levels.heldout)")
         p.set_defaults(func=func)
 
     from ggp_agents.reports import compare, listing

@@ -233,3 +233,23 @@ def test_the_cli_trains_on_a_level_set_and_holds_out_the_levels_given(tmp_path, 
     assert "--heldout-env-arg 'start_level' is not KEY=VALUE" in capsys.readouterr().err
     assert main(["train", "ggp/Platformer-v0", "--env-arg", "level=[1, 9]", "--generations", "1", "--out", str(tmp_path / "bad")]) == 1
     assert "item 1: invalid level=9: expected one of 1, 2, 3" in capsys.readouterr().err
+
+
+def test_ggp_eval_plays_a_champion_on_its_heldout_levels_or_on_changed_env_arguments(generated_run, capsys):
+    champion = load_champion(generated_run)
+    held = champion.data["levels"]["heldout"]["env_kwargs"]
+    assert main(["eval", str(generated_run), "--episodes", "2", "--heldout-levels"]) == 0
+    out = capsys.readouterr().out
+    assert f"playing {GEN} with {held}" in out
+    env, adapter = champion.make_env(env_kwargs=held)
+    expected = [evaluate_candidate(env, adapter, champion.network, [s])[0] for s in (0, 1)]
+    env.close()
+    assert f"mean fitness {np.mean(expected):.2f}" in out  # the episodes were the held-out env's
+    assert main(["eval", str(generated_run), "--episodes", "1", "--env-arg", "start_level=500"]) == 0
+    assert f"playing {GEN} with {{'num_levels': 4, 'start_level': 500}}" in capsys.readouterr().out
+    assert main(["eval", str(generated_run), "--env-arg", "num_levels=-1"]) == 2
+    assert "argument --env-arg: cannot make" in capsys.readouterr().err
+    assert main(["eval", str(generated_run), "--env-arg", "start_level=5", "--heldout-levels"]) == 2
+    assert "give one" in capsys.readouterr().err
+    assert main(["eval", "snake", "--heldout-levels"]) == 2
+    assert "records no held-out levels" in capsys.readouterr().err
