@@ -261,7 +261,13 @@ class _Run:
     def generations(self) -> str:
         """Ask, evaluate, tell, log and checkpoint until :meth:`stop_reason` gives one; the reason."""
         cfg, strategy = self.cfg, self.strategy
-        backend = self.backend = make_backend(cfg.backend, self.task, workers=cfg.workers, address=cfg.address, timeout=cfg.worker_timeout)
+        try:
+            backend = self.backend = make_backend(cfg.backend, self.task, workers=cfg.workers, address=cfg.address,
+                                                  timeout=cfg.worker_timeout)
+        except KeyboardInterrupt:  # Ctrl-C or SIGTERM while workers or Ray start: the checkpoints on disk are the run's
+            print(f"\ninterrupted while the {cfg.backend} backend started: nothing was lost (the checkpoint of generation "
+                  f"{self.strategy.generation} is on disk); continue with:\n  ggp resume {self.run_dir}")
+            raise
         if self._backend_state is not None and hasattr(backend, "load_state_dict"):
             try:
                 backend.load_state_dict(self._backend_state)

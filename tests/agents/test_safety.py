@@ -564,3 +564,20 @@ def test_workers_with_a_backend_that_has_none_is_refused_naming_the_ones_that_do
     result = subprocess.run([sys.executable, "-m", "ggp_agents", "train", "CartPole-v1", "--backend", backend, "--workers", "2",
                              "--out", str(tmp_path / "cli")], capture_output=True, text=True)
     assert result.returncode == 2 and "Traceback" not in result.stderr and "workers=2 is for the process and ray" in result.stderr
+
+
+def test_ctrl_c_while_the_backend_starts_says_the_run_is_saved_and_resume_goes_on(tmp_path, monkeypatch, capsys):
+    from ggp_agents.training import trainer
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(trainer, "make_backend", interrupted)
+    run_dir = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        train("CartPole-v1", "neat", pop_size=6, generations=2, heldout_episodes=1, out=run_dir)
+    out = capsys.readouterr().out
+    assert "interrupted while the auto backend started: nothing was lost (the checkpoint of generation 0 is on disk)" in out
+    assert f"ggp resume {run_dir}" in out
+    monkeypatch.undo()
+    assert resume(run_dir).generations == 2
