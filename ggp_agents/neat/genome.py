@@ -27,12 +27,12 @@ weights (``bias_mutate_rate``) and, by default, count in the distance's W term (
 
 from __future__ import annotations
 
-from itertools import chain
+from itertools import chain, compress
 from operator import itemgetter
 
 import numpy as np
 
-from ggp_agents.network import Network
+from ggp_agents.network import ACTIVATIONS, Network, check_activation
 
 __all__ = ["Genome", "initial_genome", "mutate", "crossover", "distance", "compile_genome", "creates_cycle", "split_recurrent"]
 
@@ -358,103 +358,144 @@ def compile_genome(genome: Genome, n_inputs: int, n_outputs: int, hidden_activat
     lists the node ids column by column. Recurrent connections (:func:`split_recurrent`) become
     the network's recurrent weights; without any, the network is feed-forward.
     """
+    if hidden_activation not in ACTIVATIONS or output_activation not in ACTIVATIONS:
+        check_activation(hidden_activation, "hidden_activation")
+        check_activation(output_activation, "output_activation")
     first_hidden = n_inputs + n_outputs
-    preds: dict[int, list[tuple[int, float]]] = {}
-    rpreds: dict[int, list[tuple[int, float]]] = {}
-    forward = [(i, o, w) for i, o, w, e in genome.conns.values() if e]
-    # Unless a connection is a self-loop or leaves an output, the outputs are sinks, and a sink is
-    # on no cycle: only the connections into other nodes (few: hidden ones) can close one.
-    if any(i == o or n_inputs <= i < first_hidden for i, o, _ in forward) or _has_cycle(
-        [(i, o) for i, o, _ in forward if not n_inputs <= o < first_hidden]
-    ):
+    outputs = range(n_inputs, first_hidden)
+    # The enabled connections as columns, in the genes' order (a hot path: C-level passes only).
+    I, O, W, E = zip(*genome.conns.values()) if genome.conns else ((), (), (), ())
+    if not all(E):
+        I, O, W = tuple(compress(I, E)), tuple(compress(O, E)), tuple(compress(W, E))
+    if I and min(I) >= 0 and max(I) < n_inputs and min(O) >= n_inputs and max(O) < first_hidden:
+        # The commonest case, a first generation's: inputs straight to outputs, one layer.
+        nodes = genome.nodes
+        # row i, column o - n_inputs, at i * n_outputs + o - n_inputs: n_inputs too far, so cut off
+        weights = np.bincount([i * n_outputs + o for i, o in zip(I, O)], W, n_inputs * n_outputs + n_inputs)[n_inputs:]
+        return Network.prechecked(
+            n_inputs, n_outputs, (weights.reshape(n_inputs, n_outputs),), (np.array([nodes[n] for n in outputs], dtype=np.float64),),
+            hidden_activation, output_activation, tuple(outputs), (),
+        )
+    # Unless a connection leaves an output, the outputs are sinks, and a sink is on no cycle: only
+    # the connections into other nodes (hidden ones, few) can close one, a self-loop included.
+    sources = set(I)
+    levels = None if not sources.isdisjoint(outputs) else _levels(_inner(I, O, n_inputs, first_hidden), n_inputs)
+    if levels is not None:  # the common case: every enabled connection is feed-forward, in the genes' order
+        level, order, succ = levels
+        # Hidden nodes that lead to an output: those with a connection into an output (more
+        # connections out than into other nodes) and, from the sinks back, those feeding a needed one.
+        needed = {n for n in sources if n >= first_hidden and I.count(n) > len(succ.get(n, ()))}
+        for n in reversed(order):
+            if n >= first_hidden and n not in needed and not needed.isdisjoint(succ[n]):
+                needed.add(n)
+        RI = RO = RW = ()
+    else:  # recurrent connections: split them off in innovation order
         forward, backward = split_recurrent(genome, n_inputs, n_outputs)
-    else:  # the common case: every enabled connection is feed-forward, in the genes' order
-        backward = []
-    for i, o, w in forward:
-        preds.setdefault(o, []).append((i, w))
-    for i, o, w in backward:
-        rpreds.setdefault(o, []).append((i, w))
-    outputs = list(range(n_inputs, first_hidden))
-    # hidden nodes that lead to an output
-    needed: set[int] = set()
-    stack = list(outputs)
-    while stack:
-        n = stack.pop()
-        for i, _ in chain(preds.get(n, ()), rpreds.get(n, ())):
-            if i >= first_hidden and i not in needed:
-                needed.add(i)
-                stack.append(i)
-    # depth by Kahn's algorithm over the needed hidden nodes
-    depth: dict[int, int] = {}
-    if needed:
-        succ: dict[int, list[int]] = {}
-        indeg = {}
-        for n in needed:
-            ps = [i for i, _ in preds.get(n, ()) if i >= first_hidden]
-            indeg[n] = len(ps)
-            for i in ps:
-                succ.setdefault(i, []).append(n)
-        ready = [n for n in needed if indeg[n] == 0]
-        for n in ready:
-            depth[n] = 1
-        while ready:
-            n = ready.pop()
-            for m in succ.get(n, ()):
-                d = depth[n] + 1
-                if d > depth.get(m, 0):
-                    depth[m] = d
-                indeg[m] -= 1
-                if indeg[m] == 0:
-                    ready.append(m)
-        if len(depth) != len(needed):
-            raise ValueError("genome has a cycle among its enabled connections; NEAT genomes must be feed-forward")
-    n_layers = max(depth.values(), default=0)
-    layers: list[list[int]] = [[] for _ in range(n_layers)]
-    for n in sorted(depth):
-        layers[depth[n] - 1].append(n)
-    layers.append(outputs)
-    col = {i: i for i in range(n_inputs)}
-    weights, biases, keys = [], [], []
-    width = n_inputs
+        I, O, W = zip(*forward) if forward else ((), (), ())
+        RI, RO, RW = zip(*backward)
+        levels = _levels(_inner(I, O, n_inputs, first_hidden), n_inputs)
+        if levels is None:
+            raise AssertionError("split_recurrent left a cycle")
+        level = levels[0]
+        # Hidden nodes that lead to an output, through any enabled connections (a recurrent one too).
+        into: dict[int, list[int]] = {}
+        needed = set()
+        for i, o in chain(zip(I, O), zip(RI, RO)):
+            if i >= first_hidden:
+                if o >= first_hidden:
+                    into.setdefault(o, []).append(i)
+                elif o >= n_inputs:
+                    needed.add(i)
+        stack = list(needed)
+        while stack:
+            for i in into.get(stack.pop(), ()):
+                if i not in needed:
+                    needed.add(i)
+                    stack.append(i)
+    # Each needed hidden node's layer is its level (longest path from an input; 1 for one fed by
+    # inputs or by nothing); within a layer in id order; the outputs last.
+    keys = sorted(needed, key=lambda n: (level.get(n, 1), n))
+    sizes = [0] * (level.get(keys[-1], 1) if keys else 0)
+    for n in keys:
+        sizes[level.get(n, 1) - 1] += 1
+    keys += outputs
+    sizes.append(n_outputs)
+    n_nodes = len(keys)
+    width = n_inputs + n_nodes
+    target = dict(zip(keys, range(n_nodes)))
+    source = dict(zip(range(n_inputs), range(n_inputs)))
+    source.update(zip(keys, range(n_inputs, width)))
     nodes = genome.nodes
-    for layer in layers:
-        m = len(layer)
-        w = [0.0] * (width * m)  # row-major (width, m), filled as Python floats (the same sums as in numpy)
-        for j, n in enumerate(layer):
-            for i, wt in preds.get(n, ()):
-                w[col[i] * m + j] += wt
-        for j, n in enumerate(layer):
-            col[n] = width + j
-        width += m
-        weights.append(np.array(w, dtype=np.float64).reshape(-1, m))
-        biases.append(np.array([nodes[n] for n in layer], dtype=np.float64))
-        keys.extend(layer)
+    bias = np.array([nodes[n] for n in keys], dtype=np.float64)
+    # One matrix of every node's feed-forward weights (column c: the node in column n_inputs + c of
+    # v), summed by bincount: 0.0, then the connections' weights in order, one rounded add at a
+    # time (as before, one by one, and -0.0 turns +0.0); then cut into the layers.
+    full = _summed(I, O, W, source, target, 0, width - n_outputs, n_nodes)  # no row for an output: outputs are sinks
+    if len(sizes) == 1:
+        weights, biases = (full,), (bias,)
+    else:
+        weights, biases, start = [], [], 0
+        for m in sizes:
+            weights.append(full[: n_inputs + start, start : start + m].copy())
+            biases.append(bias[start : start + m].copy())
+            start += m
+        weights, biases = tuple(weights), tuple(biases)
     recurrent = []
-    if backward:
-        n_nodes = width - n_inputs
-        for layer in layers:
-            r = np.zeros((n_nodes, len(layer)))
-            for j, n in enumerate(layer):
-                for i, wt in rpreds.get(n, ()):  # a source is a kept node: it leads to n, which is needed
-                    r[col[i] - n_inputs, j] += wt
-            recurrent.append(r)
-    return Network(n_inputs, n_outputs, tuple(weights), tuple(biases), hidden_activation, output_activation, tuple(keys), tuple(recurrent))
+    if RI:
+        state = _summed(RI, RO, RW, source, target, n_inputs, n_nodes, n_nodes)
+        start = 0
+        for m in sizes:
+            recurrent.append(state[:, start : start + m].copy())
+            start += m
+    return Network.prechecked(n_inputs, n_outputs, weights, biases, hidden_activation, output_activation, tuple(keys), tuple(recurrent))
 
 
-def _has_cycle(edges: list[tuple[int, int]]) -> bool:
-    """Whether the ``(in, out)`` edges close a cycle (Kahn's algorithm: a cycle leaves nodes unsorted)."""
+def _summed(I, O, W, source: dict, target: dict, offset: int, rows: int, cols: int) -> np.ndarray:
+    """The ``(rows, cols)`` matrix of the weights ``W`` of connections ``I -> O`` at
+    ``[source[i] - offset, target[o]]``, duplicates summed in order; connections into nodes that
+    are not targets (pruned, or inputs) are left out."""
+    if not target.keys() >= set(O):
+        I, O, W = zip(*[(i, o, w) for i, o, w in zip(I, O, W) if o in target]) or ((), (), ())
+    if not I:
+        return np.zeros((rows, cols))
+    flat = [(source[i] - offset) * cols + target[o] for i, o in zip(I, O)]
+    return np.bincount(flat, W, rows * cols).reshape(rows, cols)
+
+
+def _inner(I, O, n_inputs: int, first_hidden: int) -> list[tuple[int, int]]:
+    """The connections ``I -> O`` that matter for levels and cycles: into a hidden node from a
+    hidden node (one from an input only makes its target's level at least 1, the default) or,
+    in an invalid genome with connections into inputs, every connection into a non-output."""
+    targets = set(O).difference(range(n_inputs, first_hidden))
+    if not targets:
+        return []
+    if min(targets) >= n_inputs:
+        return [(i, o) for i, o in zip(I, O) if i >= first_hidden and o in targets]
+    return [(i, o) for i, o in zip(I, O) if o in targets]
+
+
+def _levels(edges: list[tuple[int, int]], n_inputs: int):
+    """Over the ``(in, out)`` edges: ``(level, order, succ)``, each node's level (0 for an input,
+    else 1 + its sources' highest), a topological order and the successors; or None when they
+    close a cycle (Kahn's algorithm: a cycle leaves nodes unsorted)."""
     succ: dict[int, list[int]] = {}
     indeg: dict[int, int] = {}
     for i, o in edges:
         succ.setdefault(i, []).append(o)
+        succ.setdefault(o, [])
         indeg[o] = indeg.get(o, 0) + 1
         indeg.setdefault(i, 0)
     ready = [n for n, d in indeg.items() if d == 0]
-    seen = 0
+    level = {n: 0 if n < n_inputs else 1 for n in ready}
+    order = []
     while ready:
-        seen += 1
-        for m in succ.get(ready.pop(), ()):
+        n = ready.pop()
+        order.append(n)
+        d = level[n] + 1
+        for m in succ[n]:
+            if m >= n_inputs and d > level.get(m, 0):
+                level[m] = d
             indeg[m] -= 1
             if indeg[m] == 0:
                 ready.append(m)
-    return seen != len(indeg)
+    return None if len(order) != len(indeg) else (level, order, succ)

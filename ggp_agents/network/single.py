@@ -55,6 +55,20 @@ class Network:
                 if r.shape != (self.n_nodes, w.shape[1]):
                     raise ValueError(f"layer {i}: recurrent weights {r.shape} do not fit {self.n_nodes} state values and {w.shape[1]} nodes")
 
+    @classmethod
+    def prechecked(cls, n_inputs, n_outputs, weights, biases, hidden_activation, output_activation, node_keys, recurrent) -> "Network":
+        """A Network from arrays that fit by construction, without :meth:`__post_init__`'s checks.
+
+        For compilers that build every array themselves (:func:`ggp_agents.neat.genome.compile_genome`:
+        the checks were a tenth of its time); anything else, above all data read from a file, goes
+        through ``Network(...)``, which checks. The same fields as the constructor, all required."""
+        net = object.__new__(cls)
+        net.__dict__.update(
+            n_inputs=n_inputs, n_outputs=n_outputs, weights=weights, biases=biases, hidden_activation=hidden_activation,
+            output_activation=output_activation, node_keys=node_keys, recurrent=recurrent,
+        )
+        return net
+
     @property
     def is_recurrent(self) -> bool:
         """Whether the network has recurrent weights (and so a state between steps)."""
