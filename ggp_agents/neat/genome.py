@@ -455,7 +455,8 @@ def _summed(I, O, W, source: dict, target: dict, offset: int, rows: int, cols: i
     ``[source[i] - offset, target[o]]``, duplicates summed in order; connections into nodes that
     are not targets (pruned, or inputs) are left out."""
     if not target.keys() >= set(O):
-        I, O, W = zip(*[(i, o, w) for i, o, w in zip(I, O, W) if o in target]) or ((), (), ())
+        kept = [(i, o, w) for i, o, w in zip(I, O, W) if o in target]
+        I, O, W = zip(*kept) if kept else ((), (), ())
     if not I:
         return np.zeros((rows, cols))
     flat = [(source[i] - offset) * cols + target[o] for i, o in zip(I, O)]
