@@ -335,15 +335,18 @@ def split_recurrent(genome: Genome, n_inputs: int, n_outputs: int) -> tuple[list
     first_hidden = n_inputs + n_outputs
     forward, recurrent = [], []
     succ: dict[int, list[int]] = {}
-    for k in sorted(genome.conns):
-        i, o, w, e = genome.conns[k]
+    reached: set[int] = set()  # targets of the feed-forward ones so far: only those can close a cycle
+    conns = genome.conns
+    for k in sorted(conns):
+        i, o, w, e = conns[k]
         if not e:
             continue
-        if i == o or n_inputs <= i < first_hidden or _reaches(succ, o, i):
+        if i == o or n_inputs <= i < first_hidden or (i in reached and o in succ and _reaches(succ, o, i)):
             recurrent.append((i, o, w))
         else:
             forward.append((i, o, w))
             succ.setdefault(i, []).append(o)
+            reached.add(o)
     return forward, recurrent
 
 
@@ -423,14 +426,14 @@ def compile_genome(genome: Genome, n_inputs: int, n_outputs: int, hidden_activat
     n_nodes = len(keys)
     width = n_inputs + n_nodes
     target = dict(zip(keys, range(n_nodes)))
-    source = dict(zip(range(n_inputs), range(n_inputs)))
-    source.update(zip(keys, range(n_inputs, width)))
+    # a source's offset in a row-major matrix of n_nodes columns, rows in column order of v
+    source = dict(zip(chain(range(n_inputs), keys), range(0, width * n_nodes, n_nodes)))
     nodes = genome.nodes
     bias = np.array([nodes[n] for n in keys], dtype=np.float64)
     # One matrix of every node's feed-forward weights (column c: the node in column n_inputs + c of
-    # v), summed by bincount: 0.0, then the connections' weights in order, one rounded add at a
-    # time (as before, one by one, and -0.0 turns +0.0); then cut into the layers.
-    full = _summed(I, O, W, source, target, 0, width - n_outputs, n_nodes)  # no row for an output: outputs are sinks
+    # v; no rows for the outputs, which are sinks), summed by bincount: 0.0, then the connections'
+    # weights in order, one rounded add at a time (as one by one; -0.0 turns +0.0); then cut into layers.
+    full = _summed(I, O, W, source, target, (width - n_outputs) * n_nodes).reshape(-1, n_nodes)
     if len(sizes) == 1:
         weights, biases = (full,), (bias,)
     else:
@@ -441,8 +444,8 @@ def compile_genome(genome: Genome, n_inputs: int, n_outputs: int, hidden_activat
             start += m
         weights, biases = tuple(weights), tuple(biases)
     recurrent = []
-    if RI:
-        state = _summed(RI, RO, RW, source, target, n_inputs, n_nodes, n_nodes)
+    if RI:  # the same for the previous step's values: rows for the nodes only
+        state = _summed(RI, RO, RW, source, target, width * n_nodes)[n_inputs * n_nodes :].reshape(n_nodes, n_nodes)
         start = 0
         for m in sizes:
             recurrent.append(state[:, start : start + m].copy())
@@ -450,17 +453,15 @@ def compile_genome(genome: Genome, n_inputs: int, n_outputs: int, hidden_activat
     return Network.prechecked(n_inputs, n_outputs, weights, biases, hidden_activation, output_activation, tuple(keys), tuple(recurrent))
 
 
-def _summed(I, O, W, source: dict, target: dict, offset: int, rows: int, cols: int) -> np.ndarray:
-    """The ``(rows, cols)`` matrix of the weights ``W`` of connections ``I -> O`` at
-    ``[source[i] - offset, target[o]]``, duplicates summed in order; connections into nodes that
-    are not targets (pruned, or inputs) are left out."""
+def _summed(I, O, W, source: dict, target: dict, size: int) -> np.ndarray:
+    """The weights ``W`` of connections ``I -> O`` summed in order at ``source[i] + target[o]``
+    of ``size`` zeros; connections into nodes that are not targets (pruned, or inputs) left out."""
     if not target.keys() >= set(O):
         kept = [(i, o, w) for i, o, w in zip(I, O, W) if o in target]
         I, O, W = zip(*kept) if kept else ((), (), ())
     if not I:
-        return np.zeros((rows, cols))
-    flat = [(source[i] - offset) * cols + target[o] for i, o in zip(I, O)]
-    return np.bincount(flat, W, rows * cols).reshape(rows, cols)
+        return np.zeros(size)
+    return np.bincount([source[i] + target[o] for i, o in zip(I, O)], W, size)
 
 
 def _inner(I, O, n_inputs: int, first_hidden: int) -> list[tuple[int, int]]:

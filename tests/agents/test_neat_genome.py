@@ -15,7 +15,7 @@ from ggp_agents.neat.genome import (
     mutate,
 )
 from ggp_agents.neat.innovation import InnovationTracker
-from ggp_agents.network import stack
+from ggp_agents.network import Network, stack
 from ggp_agents.problems.xor import xor_fitness
 
 # The paper's figure 4, renumbered: inputs 1, 2, 3 -> 0, 1, 2; output 4 -> 3; hidden 5, 6 -> 4, 5.
@@ -233,6 +233,110 @@ def test_hidden_node_without_inputs_is_a_constant_and_kept():
     net = compile_genome(g, 1, 1, "tanh", "identity")
     assert net.node_keys == (2, 1)
     assert net.activate([5.0])[0] == pytest.approx(2.0 * np.tanh(0.5))
+
+
+def compiled(genome: Genome, n_inputs: int, n_outputs: int) -> Network:
+    """``compile_genome``'s network, checked to pass ``Network``'s own validation too."""
+    net = compile_genome(genome, n_inputs, n_outputs, "tanh", "identity")
+    fields = ("n_inputs", "n_outputs", "weights", "biases", "hidden_activation", "output_activation", "node_keys", "recurrent")
+    Network(**{f: getattr(net, f) for f in fields})  # raises if an array does not fit
+    assert all(a.dtype == np.float64 and a.flags.c_contiguous for a in (*net.weights, *net.biases, *net.recurrent))
+    return net
+
+
+def assert_arrays(actual, expected):
+    assert len(actual) == len(expected)
+    for a, e in zip(actual, expected):
+        e = np.asarray(e, dtype=np.float64)
+        assert a.shape == e.shape and a.tobytes() == e.tobytes(), (a, e)  # bytes: -0.0 is not +0.0
+
+
+def test_compile_ignores_disabled_genes_and_sums_duplicates_in_gene_order():
+    # inputs 0, 1; outputs 2, 3. Three genes 0 -> 2, in a dict order unlike their innovation
+    # order: 0.0 + 1.0 + 1e16 - 1e16 is 0.0 (the 1.0 is lost), in innovation order it would be 1.0.
+    g = Genome(
+        {2: 0.5, 3: -0.0},
+        {7: (0, 2, 1.0, True), 3: (0, 2, 1e16, True), 5: (0, 2, -1e16, True), 1: (1, 2, 9.0, False), 2: (1, 3, -0.0, True), 4: (0, 3, 2.5, False)},
+    )
+    net = compiled(g, 2, 2)
+    assert net.node_keys == (2, 3) and not net.is_recurrent
+    assert_arrays(net.weights, [[[0.0, 0.0], [0.0, 0.0]]])  # a -0.0 weight is added to 0.0: +0.0
+    assert_arrays(net.biases, [[0.5, -0.0]])  # biases as they are
+    g.conns[4] = (0, 3, 2.5, True)  # enabling a gene brings its weight in
+    assert_arrays(compiled(g, 2, 2).weights, [[[0.0, 2.5], [0.0, 0.0]]])
+
+
+def test_compile_layers_hidden_nodes_by_depth_then_id_whatever_their_order():
+    # inputs 0, 1; output 2; hidden nodes 9, 5, 7, 6 added in that odd order; 6 leads nowhere.
+    g = Genome(
+        {2: 0.1, 9: 0.9, 5: 0.5, 7: 0.7, 6: 0.6},
+        {
+            18: (7, 5, 0.5, True),
+            10: (0, 9, 1.0, True),
+            11: (9, 5, 2.0, True),
+            12: (1, 7, 3.0, True),
+            13: (5, 2, 4.0, True),
+            14: (7, 2, 5.0, True),
+            15: (0, 2, 6.0, True),  # skips every hidden layer
+            16: (9, 2, 7.0, True),  # skips layer 2
+            17: (1, 6, 8.0, True),  # into the pruned node
+            19: (1, 2, 9.0, False),
+        },
+    )
+    net = compiled(g, 2, 1)
+    assert net.node_keys == (7, 9, 5, 2)  # layer 1: 7, 9 (id order); layer 2: 5; the output
+    # rows: the columns before each layer (inputs 0, 1, then 7, 9, 5)
+    assert_arrays(net.weights, [[[0.0, 1.0], [3.0, 0.0]], [[0.0], [0.0], [0.5], [2.0]], [[6.0], [0.0], [5.0], [7.0], [4.0]]])
+    assert_arrays(net.biases, [[0.7, 0.9], [0.5], [0.1]])
+    assert not net.is_recurrent
+    # a hidden node fed by nothing sits in layer 1 and still feeds the output
+    g.conns[10] = (0, 9, 1.0, False)
+    assert compiled(g, 2, 1).node_keys == (7, 9, 5, 2)
+
+
+def test_compile_splits_cycles_self_loops_and_connections_out_of_an_output_in_innovation_order():
+    # input 0; output 1; hidden 2, 3. Innovation order: 0 -> 2, 2 -> 3, then 3 -> 2 closes the
+    # cycle (recurrent); 1 -> 2 leaves the output and 2 -> 2 is a self-loop (both recurrent). The
+    # dict order is scrambled: taken in it, 3 -> 2 would come first and be the feed-forward one.
+    genes = {0: (0, 2, 1.0), 1: (2, 3, 2.0), 2: (3, 2, 3.0), 3: (3, 1, 4.0), 4: (1, 2, 5.0), 5: (2, 2, 6.0)}
+    g = Genome({1: 0.1, 2: 0.2, 3: 0.3}, {k: (*genes[k], True) for k in (4, 2, 0, 5, 1, 3)})
+    net = compiled(g, 1, 1)
+    assert net.node_keys == (2, 3, 1)
+    assert_arrays(net.weights, [[[1.0]], [[0.0], [2.0]], [[0.0], [0.0], [4.0]]])
+    assert_arrays(net.biases, [[0.2], [0.3], [0.1]])
+    # recurrent rows: the previous step's values of 2, 3, 1 (state order = column order)
+    assert_arrays(net.recurrent, [[[6.0], [3.0], [5.0]], [[0.0], [0.0], [0.0]], [[0.0], [0.0], [0.0]]])
+    # with the cycle's closing gene, the output's and the self-loop disabled, it is feed-forward
+    for k in (2, 4, 5):
+        g.conns[k] = (*genes[k], False)
+    net = compiled(g, 1, 1)
+    assert not net.is_recurrent and net.node_keys == (2, 3, 1)
+    assert_arrays(net.weights, [[[1.0]], [[0.0], [2.0]], [[0.0], [0.0], [4.0]]])
+
+
+def test_compile_keeps_a_hidden_node_fed_only_by_an_output():
+    # input 0; output 1; hidden 2 reads the output's previous value (recurrent) and feeds it.
+    g = Genome({1: -0.5, 2: 0.25}, {0: (0, 1, 1.0, True), 1: (1, 2, 2.0, True), 2: (2, 1, 3.0, True)})
+    net = compiled(g, 1, 1)
+    assert net.node_keys == (2, 1)
+    assert_arrays(net.weights, [[[0.0]], [[1.0], [3.0]]])
+    assert_arrays(net.recurrent, [[[0.0], [2.0]], [[0.0], [0.0]]])
+    state = net.initial_state()
+    first = net.activate([1.0], state)[0]
+    assert first == pytest.approx(1.0 + 3.0 * np.tanh(0.25) - 0.5)
+    assert net.activate([1.0], state)[0] == pytest.approx(1.0 + 3.0 * np.tanh(2.0 * first + 0.25) - 0.5)
+    # a genome whose every connection leads into a pruned node: the outputs are constants
+    dangling = Genome({1: 0.5, 2: 0.0}, {0: (0, 2, 1.0, True)})
+    net = compiled(dangling, 1, 1)
+    assert net.node_keys == (1,) and not net.is_recurrent
+    assert_arrays(net.weights, [[[0.0]]])
+
+
+def test_compile_rejects_an_unknown_activation():
+    with pytest.raises(ValueError, match="hidden_activation='nope'"):
+        compile_genome(hand_genome(), 2, 1, "nope", "identity")
+    with pytest.raises(ValueError, match="output_activation='relux'"):
+        compile_genome(hand_genome(), 2, 1, "tanh", "relux")
 
 
 def test_compile_is_pure():
