@@ -493,7 +493,7 @@ def _levels(edges: list[tuple[int, int]], n_inputs: int):
     while ready:
         n = ready.pop()
         order.append(n)
-        d = level[n] + 1
+        d = level.get(n, 0) + 1  # an input reached late (a connection into it) keeps level 0
         for m in succ[n]:
             if m >= n_inputs and d > level.get(m, 0):
                 level[m] = d

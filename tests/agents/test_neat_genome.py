@@ -332,6 +332,23 @@ def test_compile_keeps_a_hidden_node_fed_only_by_an_output():
     assert_arrays(net.weights, [[[0.0]]])
 
 
+def test_compile_of_a_connection_into_an_input_ignores_it_or_makes_it_recurrent():
+    # Not a genome NEAT grows (nothing connects into an input), but one Genome(...) can hold:
+    # inputs 0, 1; output 2; hidden 3. The connection 3 -> 1 leads nowhere that counts.
+    g = Genome({2: 0.1, 3: 0.2}, {0: (0, 3, 1.0, True), 2: (3, 1, 0.5, True), 3: (1, 2, 3.0, True), 5: (3, 2, 4.0, True)})
+    net = compiled(g, 2, 1)
+    assert net.node_keys == (3, 2) and not net.is_recurrent
+    assert_arrays(net.weights, [[[1.0], [0.0]], [[0.0], [3.0], [4.0]]])
+    # 3 -> 0 then 0 -> 3 close a cycle through input 0: the later one, 0 -> 3, is recurrent
+    g = Genome({2: 0.1, 3: 0.2}, {0: (3, 0, 1.0, True), 1: (0, 3, 2.0, True), 2: (1, 3, 0.5, True), 3: (3, 2, 3.0, True), 4: (1, 2, 4.0, True)})
+    net = compiled(g, 2, 1)
+    assert net.node_keys == (3, 2)
+    assert_arrays(net.weights, [[[0.0], [0.5]], [[0.0], [4.0], [3.0]]])
+    # an input has no state to read: the recurrent connection out of one weighs nothing (the code
+    # before issue 14's rewrite wrapped its negative state index round to node 3's)
+    assert_arrays(net.recurrent, [[[0.0], [0.0]], [[0.0], [0.0]]])
+
+
 def test_compile_rejects_an_unknown_activation():
     with pytest.raises(ValueError, match="hidden_activation='nope'"):
         compile_genome(hand_genome(), 2, 1, "nope", "identity")
