@@ -259,6 +259,7 @@ def _on_off(text: str) -> bool:
 def cmd_train(args) -> int:
     from ggp_agents import train
     from ggp_agents.envs import resolve
+    from ggp_agents.training.bounds import check_workers_backend
 
     try:
         env_kwargs = parse_env_args(args.env_arg)
@@ -267,10 +268,10 @@ def cmd_train(args) -> int:
     except ValueError as e:
         raise UsageError(str(e)) from None
     settings = _checked_settings(args, _FLAGS)
-    if settings.get("workers") is not None and settings.get("backend") in ("serial", "batched"):
-        raise UsageError(f"argument --workers: workers={settings['workers']} is for the process and ray backends (and auto, which may "
-                         f"choose process); the {settings['backend']} backend evaluates in this process: drop --workers, or "
-                         f"--backend process")
+    try:
+        check_workers_backend(settings.get("backend", "auto"), settings.get("workers"))
+    except ValueError as e:
+        raise UsageError(f"argument --workers: {e}") from None
     if args.time_limit is not None and args.generations is None:
         settings["generations"] = None  # a time budget alone: no generation limit
     algorithm = settings.pop("algorithm", "neat")
@@ -455,13 +456,12 @@ def _play_episodes(args, render_mode: str | None, champion=None) -> tuple[list[f
         env, adapter = champion.make_env(render_mode=render_mode, env_kwargs=env_kwargs)
         return _EpisodeRecorder(env), adapter
 
-    if env_kwargs is not None:
-        try:
-            make()[0].close()  # bad arguments, or spaces the champion cannot play, before any episode
-        except ValueError as e:
-            raise UsageError(f"{'argument --heldout-levels' if args.heldout_levels else 'argument --env-arg'}: {e}") from None
-
-    runner = RetryingEnv(make)  # as training does: an episode that raises is played once more on a fresh env, then reported
+    try:
+        runner = RetryingEnv(make)  # as training does: an episode that raises is played once more on a fresh env, then reported
+    except ValueError as e:  # the env is made here: bad arguments, or spaces the champion cannot play, before any episode
+        if env_kwargs is None:
+            raise
+        raise UsageError(f"{'argument --heldout-levels' if args.heldout_levels else 'argument --env-arg'}: {e}") from None
     fitnesses, rows = [], []
     try:
         for i in range(args.episodes):

@@ -195,10 +195,7 @@ class RayBackend:
         done, _ = ray.wait(refs, num_returns=len(refs), timeout=self.STARTUP)
         if len(done) < len(refs):
             raise EvaluationError(f"a Ray actor for {self.task.env_id} did not start within {self.STARTUP:g} s (making the env may hang)")
-        try:
-            ray.get(done)
-        except ray.exceptions.RayError as e:  # the actor died as it started: its first call reports it
-            del e
+        # (an actor that died as it started is ready too, as a failed ref: its first call reports it)
 
     def _replace(self, i: int) -> None:
         """A fresh actor in slot ``i``, once it is up; calls still queued on the old one fail and are retried."""

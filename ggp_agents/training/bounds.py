@@ -23,6 +23,7 @@ import warnings
 
 __all__ = [
     "CNE_BYTES_PER_WEIGHT", "EPISODE_BYTES", "NEAT_BYTES_PER_GENE", "BoundsWarning", "MemoryLimitError", "check_memory", "check_workers",
+    "check_workers_backend",
     "estimate_bytes",
 ]
 
@@ -95,3 +96,11 @@ def check_workers(backend: str, workers: int | None) -> None:
             f"with its own env, make the run no faster; --workers {cpus} or fewer (or leave it unset) uses every CPU",
             BoundsWarning, stacklevel=3,
         )
+
+
+def check_workers_backend(backend: str, workers: int | None) -> None:
+    """A ValueError when ``workers`` is set for a backend that has none (``serial``, ``batched``: they
+    evaluate in this process); ``train`` and ``ggp train`` both ask it (resume takes an old run's setting)."""
+    if workers is not None and backend in ("serial", "batched"):
+        raise ValueError(f"workers={workers} is for the process and ray backends (and auto, which may choose process); the "
+                         f"{backend} backend evaluates in this process: leave workers unset, or choose backend='process'")

@@ -63,7 +63,7 @@ from ggp_agents.evaluation.core import EnvTask, EvaluationError, OutOfTime, time
 from ggp_agents.evaluation.serial import RetryingEnv, evaluate_candidate
 from ggp_agents.selfplay import SelfPlayConfig, SelfPlayTask
 from ggp_agents.spaces import SpaceAdapter
-from ggp_agents.training.bounds import check_memory, check_workers
+from ggp_agents.training.bounds import check_memory, check_workers, check_workers_backend
 from ggp_agents.training.champion_policy import ChampionPolicy, top_candidates
 from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config
 from ggp_agents.training.files import RunFiles
@@ -472,9 +472,7 @@ def train(
         known = ", ".join(f.name for f in dataclasses.fields(TrainConfig) if f.name != "algorithm")
         raise TypeError(f"train() got unknown setting(s) {', '.join(unknown)}; known: {known}")
     cfg = TrainConfig.from_dict({**settings, "algorithm": algorithm})
-    if cfg.workers is not None and cfg.backend in ("serial", "batched"):  # (resume takes an old run's setting as it was)
-        raise ValueError(f"workers={cfg.workers} is for the process and ray backends (and auto, which may choose process); the "
-                         f"{cfg.backend} backend evaluates in this process: leave workers unset, or choose backend='process'")
+    check_workers_backend(cfg.backend, cfg.workers)
     algo_cfg = algorithm_config(cfg.algorithm, config, pop_size)
     env_kwargs = _as_written(dict(env_kwargs or {}))
     if heldout_env_kwargs is not None:
