@@ -37,6 +37,12 @@ ENVS = {
     "ggp/PlatformerGen-v0": dict(
         entry_point="ggp_envs.platformer.generated:PlatformerGenEnv", max_episode_steps=10_000, reward_threshold=130.0
     ),
+    "ggp/Platformer-v1": dict(
+        entry_point="ggp_envs.platformer.v1:PlatformerV1Env", max_episode_steps=10_000, reward_threshold=130.0
+    ),
+    "ggp/PlatformerGen-v1": dict(
+        entry_point="ggp_envs.platformer.v1:PlatformerGenV1Env", max_episode_steps=10_000, reward_threshold=130.0
+    ),
     "ggp/DoublePole-v0": dict(
         entry_point="ggp_envs.double_pole:DoublePoleEnv", max_episode_steps=100_000, reward_threshold=100_000.0
     ),

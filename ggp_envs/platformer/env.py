@@ -29,15 +29,14 @@ from .observation import (
     DEADLY,
     ENEMY_VIEW_X,
     ENEMY_VIEW_Y,
-    N_TILES,
-    OBS_NAMES,
+    ENEMY_VMAX,
     PAD_BOTTOM,
     PAD_LEFT,
     PAD_TOP,
     SOLID_CODE,
-    WIN_COLS,
-    WIN_ROWS,
+    V0,
     Codes,
+    Layout,
     heuristic,
     tile_at,
 )
@@ -66,9 +65,6 @@ ACTIONS = ((0, 0, 0), (1, 0, 0), (1, 0, 1), (1, 1, 0), (1, 1, 1), (0, 0, 1), (-1
 ASLEEP, WALKING, SQUASHED, GONE = 0, 1, 2, 3  # enemy states
 
 _N_ACTIONS = len(ACTIONS)
-_W = len(WIN_COLS)  # width of the tile window
-_NO_ENEMY = (0.0, 0.0, 0.0)  # an enemy slot of the observation with no enemy in it
-_NO_ENEMIES = _NO_ENEMY + _NO_ENEMY
 
 
 
@@ -219,7 +215,8 @@ class PlatformerEnv(GameEnv):
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
     width = 320
     height = 240
-    observation_names = OBS_NAMES
+    layout: Layout = V0  # where each observation entry is (observation.V0, V1)
+    observation_names = V0.names
     action_names = ("idle", "right", "right_jump", "right_run", "right_run_jump", "jump", "left")
     keyboard_help = "Right: walk, Shift: run, Up or Space: jump, Left: back"
 
@@ -236,8 +233,8 @@ class PlatformerEnv(GameEnv):
     def __init__(self, level: int | str | os.PathLike | Level | list = 1, render_mode: str | None = None):
         super().__init__(render_mode)
         self.action_space = spaces.Discrete(len(ACTIONS))
-        low = np.array([-1, -1, 0, 0, 0] + [-1] * N_TILES + [-1, -1, 0] * 2, dtype=np.float32)
-        high = np.ones(len(OBS_NAMES), dtype=np.float32)
+        low = np.array(self.layout.low, dtype=np.float32)
+        high = np.ones(len(low), dtype=np.float32)
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.levels, self.level_labels = resolve_levels(level)
         self.level_index = 0  # the episode's level: self.levels[self.level_index]
@@ -541,39 +538,44 @@ class PlatformerEnv(GameEnv):
             0.0 if height < 0.0 else (1.0 if height > 1.0 else height),
             (x % TILE) / TILE,
         ]
-        # the tile window, five rows of the code grid
+        # the tile window, rows of the code grid
+        layout = self.layout
         row = int(y // TILE)
         row = -1 if row < -1 else (ROWS + 1 if row > ROWS + 1 else row)
         col = int(x // TILE)
         last = self.level.cols - 1
         col = -1 if col < -1 else (last if col > last else col)
-        b = (row + PAD_TOP + WIN_ROWS[0]) * self._pw + col + PAD_LEFT + WIN_COLS[0]
+        b = (row + PAD_TOP + layout.rows[0]) * self._pw + col + PAD_LEFT + layout.cols[0]
         if b != self._window_at:  # the window moved (or a code in the grid changed: _window_at = None)
-            codes, pw = self._codes, self._pw
-            window = codes[b : b + _W]
-            for k in range(1, len(WIN_ROWS)):
-                window += codes[b + k * pw : b + k * pw + _W]
+            codes, pw, w = self._codes, self._pw, len(layout.cols)
+            window = codes[b : b + w]
+            for k in range(1, len(layout.rows)):
+                window += codes[b + k * pw : b + k * pw + w]
             self._window, self._window_at = window, b
         obs += self._window
         # the two nearest walking enemies in view
-        if self._walking:
-            d1 = d2 = math.inf
-            e1 = e2 = _NO_ENEMY
-            for e in self._walking:
-                if e[4] != WALKING:  # stopped since the last step (by a tool writing its state)
-                    continue
-                dx, dy = e[0] - x, e[1] - y
-                if -ENEMY_VIEW_X < dx < ENEMY_VIEW_X and -ENEMY_VIEW_Y < dy < ENEMY_VIEW_Y:
-                    d = dx * dx + dy * dy
-                    if d < d1:
-                        d2, e2 = d1, e1
-                        d1, e1 = d, (dx / ENEMY_VIEW_X, dy / ENEMY_VIEW_Y, 1.0)
-                    elif d < d2:
-                        d2, e2 = d, (dx / ENEMY_VIEW_X, dy / ENEMY_VIEW_Y, 1.0)
-            obs += e1
-            obs += e2
-        else:
-            obs += _NO_ENEMIES
+        d1 = d2 = math.inf
+        e1 = e2 = None
+        for e in self._walking:
+            if e[4] != WALKING:  # stopped since the last step (by a tool writing its state)
+                continue
+            dx, dy = e[0] - x, e[1] - y
+            if -ENEMY_VIEW_X < dx < ENEMY_VIEW_X and -ENEMY_VIEW_Y < dy < ENEMY_VIEW_Y:
+                d = dx * dx + dy * dy
+                if d < d1:
+                    d2, e2 = d1, e1
+                    d1, e1 = d, e
+                elif d < d2:
+                    d2, e2 = d, e
+        velocity = layout.version >= 1
+        for e in (e1, e2):
+            if e is None:
+                obs += (0.0, 0.0, 0.0, 0.0) if velocity else (0.0, 0.0, 0.0)
+            elif velocity:
+                v = e[2] * e[3] / ENEMY_VMAX
+                obs += ((e[0] - x) / ENEMY_VIEW_X, (e[1] - y) / ENEMY_VIEW_Y, -1.0 if v < -1.0 else (1.0 if v > 1.0 else v), 1.0)
+            else:
+                obs += ((e[0] - x) / ENEMY_VIEW_X, (e[1] - y) / ENEMY_VIEW_Y, 1.0)
         return np.array(obs, dtype=np.float32)
 
     # ------------------------------------------------------------------------------ drawing

@@ -112,13 +112,15 @@ class PlatformerGenEnv(PlatformerEnv):
     ((46,), True)
     """
 
+    proof_env: type | None = None  # whose rules prove a level completable (None: v0's PlatformerEnv)
+
     def __init__(self, num_levels: int = 0, start_level: int = 0, difficulty: str | dict | Difficulty = "easy",
                  render_mode: str | None = None):
         self.num_levels = check_range("num_levels", num_levels, 0, MAX_LEVEL_INDEX, integer=True)
         self.start_level = check_range("start_level", start_level, 0, MAX_LEVEL_INDEX, integer=True)
         self.difficulty = resolve_difficulty(difficulty)
         self.level_index = self.start_level
-        super().__init__(level=generate(self.level_index, self.difficulty), render_mode=render_mode)
+        super().__init__(level=generate(self.level_index, self.difficulty, self.proof_env), render_mode=render_mode)
 
     def _level_of(self, rng) -> int:
         """An episode's level index, drawn from ``rng`` (the env's ``np_random`` just after seeding)."""
@@ -140,7 +142,7 @@ class PlatformerGenEnv(PlatformerEnv):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         GameEnv.reset(self, seed=seed, options=options)
         self.level_index = self._level_of(self.np_random)
-        self.set_level(generate(self.level_index, self.difficulty))  # a new pymunk space, every episode
+        self.set_level(generate(self.level_index, self.difficulty, self.proof_env))  # a new pymunk space, every episode
         self._reset_state(self.np_random)
         if self.render_mode == "human":
             self.render()

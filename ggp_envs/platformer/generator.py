@@ -244,17 +244,21 @@ class Generated:
     attempts: int  # draws until one passed (1: the first did)
 
 
-def generate_checked(seed: int, difficulty="easy", budget: int = 30_000) -> Generated:
+def generate_checked(seed: int, difficulty="easy", budget: int = 30_000, env_class: type | None = None) -> Generated:
     """The first draw from ``numpy.random.default_rng(seed)`` that is proven completable (a
     witness found within ``budget`` env steps reaches the flag in one episode), with its witness
-    and the number of draws. A RuntimeError after :data:`MAX_ATTEMPTS` failed draws."""
+    and the number of draws. A RuntimeError after :data:`MAX_ATTEMPTS` failed draws.
+
+    ``env_class`` is the env whose rules the proof plays by: v0's ``PlatformerEnv`` (None) or
+    a later version's class (v1 has no wall climbing, so a v0 proof is not always one in v1)."""
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"invalid seed={seed!r}: expected an integer >= 0")
     d = resolve_difficulty(difficulty)
     rng = np.random.default_rng(int(seed))
     for attempt in range(1, MAX_ATTEMPTS + 1):
         level = draw_level(rng, d, int(seed))
-        witness = completion(level, budget, fallback=False)
+        witness = completion(level, budget, fallback=False) if env_class is None else completion(
+            level, budget, fallback=False, env_class=env_class)
         if witness is not None:
             return Generated(level, witness, attempt)
     raise RuntimeError(f"no completable level in {MAX_ATTEMPTS} draws for seed {seed} and difficulty {asdict(d)}: "
@@ -262,13 +266,14 @@ def generate_checked(seed: int, difficulty="easy", budget: int = 30_000) -> Gene
 
 
 @functools.lru_cache(maxsize=512)
-def _cached(seed: int, difficulty: Difficulty) -> Level:
-    return generate_checked(seed, difficulty).level
+def _cached(seed: int, difficulty: Difficulty, env_class: type | None) -> Level:
+    return generate_checked(seed, difficulty, env_class=env_class).level
 
 
-def generate(seed: int, difficulty="easy") -> Level:
+def generate(seed: int, difficulty="easy", env_class: type | None = None) -> Level:
     """The completable level of ``seed`` at ``difficulty`` (a preset's name, a :class:`Difficulty`
-    or a dict of its fields); the last 512 are kept, so asking again is free."""
+    or a dict of its fields), proven in ``env_class``'s rules (None: v0's, see
+    :func:`generate_checked`); the last 512 are kept, so asking again is free."""
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"invalid seed={seed!r}: expected an integer >= 0")
-    return _cached(int(seed), resolve_difficulty(difficulty))
+    return _cached(int(seed), resolve_difficulty(difficulty), env_class)

@@ -1,5 +1,5 @@
-"""The platformer's observation: its layout (a declared table of names), the padded grid of tile
-codes it reads its window from, and the scripted player that reads only it.
+"""The platformer's observation: its layouts (v0's and v1's, declared tables of names), the padded
+grid of tile codes it reads its window from, and the scripted player that reads only it.
 
 :class:`~ggp_envs.platformer.env.PlatformerEnv` builds the observation of a state from the code
 grid made here (:class:`Codes`); its spec sheet tells what every entry means.
@@ -12,25 +12,59 @@ import numpy as np
 from .level import ROWS, SOLID, TILE, Level
 
 __all__ = [
-    "COIN_CODE", "DEADLY", "EMPTY", "ENEMY_VIEW_X", "ENEMY_VIEW_Y", "I_ENEMIES", "I_TILES", "N_TILES", "OBS_NAMES",
-    "PAD_BOTTOM", "PAD_LEFT", "PAD_RIGHT", "PAD_TOP", "SOLID_CODE", "WIN_COLS", "WIN_ROWS", "Codes",
-    "heuristic", "tile_at",
+    "COIN_CODE", "DEADLY", "EMPTY", "ENEMY_VIEW_X", "ENEMY_VIEW_Y", "ENEMY_VMAX", "I_ENEMIES", "I_TILES", "LAYOUTS",
+    "N_TILES", "OBS_NAMES", "PAD_BOTTOM", "PAD_LEFT", "PAD_RIGHT", "PAD_TOP", "SOLID_CODE", "V0", "V1", "WIN_COLS",
+    "WIN_ROWS", "Codes", "Layout", "heuristic", "layout_of", "tile_at",
 ]
 
 ENEMY_VIEW_X, ENEMY_VIEW_Y = 10 * TILE, 8 * TILE  # enemies inside this box are observed
-WIN_ROWS = tuple(range(-3, 2))  # tile rows relative to the player's row (negative = above)
-WIN_COLS = tuple(range(-1, 6))  # tile columns relative to the player's column (positive = ahead)
-PAD_TOP, PAD_BOTTOM, PAD_LEFT, PAD_RIGHT = 4, 3, 2, 6  # padding of the code grid around the map
+ENEMY_VMAX = 33.0  # px/s, an enemy's top speed (30 px/s + 10 %): v1's enemy vx is its velocity / this
+PAD_TOP, PAD_BOTTOM, PAD_LEFT, PAD_RIGHT = 4, 3, 2, 9  # padding of the code grid around the map
 EMPTY, SOLID_CODE, DEADLY, COIN_CODE = 0.0, 1.0, -1.0, 0.5
-
-OBS_NAMES = (
-    ("vx", "vy", "on_ground", "height", "x_in_tile")
-    + tuple(f"tile_r{dr:+d}_c{dc:+d}" for dr in WIN_ROWS for dc in WIN_COLS)
-    + tuple(f"enemy{k}_{what}" for k in (1, 2) for what in ("dx", "dy", "present"))
-)
-N_TILES = len(WIN_ROWS) * len(WIN_COLS)
 I_TILES = 5  # index of the first tile entry
-I_ENEMIES = I_TILES + N_TILES
+
+
+class Layout:
+    """Where each entry of an observation is: the player's five numbers, a window of tiles (``rows``
+    relative to the player's row, negative above; ``cols`` relative to its column, positive ahead)
+    and the two nearest enemies, ``enemy_fields`` each."""
+
+    def __init__(self, version: int, rows: range, cols: range, enemy_fields: tuple[str, ...]):
+        self.version, self.rows, self.cols, self.enemy_fields = version, tuple(rows), tuple(cols), enemy_fields
+        self.n_tiles = len(self.rows) * len(self.cols)
+        self.i_enemies = I_TILES + self.n_tiles
+        self.names = (
+            ("vx", "vy", "on_ground", "height", "x_in_tile")
+            + tuple(f"tile_r{dr:+d}_c{dc:+d}" for dr in self.rows for dc in self.cols)
+            + tuple(f"enemy{k}_{what}" for k in (1, 2) for what in enemy_fields)
+        )
+        enemy_low = [0.0 if what == "present" else -1.0 for what in enemy_fields]
+        self.low = [-1.0, -1.0, 0.0, 0.0, 0.0] + [-1.0] * self.n_tiles + enemy_low * 2
+        self.present = enemy_fields.index("present")  # offset of "present" in an enemy's fields
+
+    def tile_index(self, dr: int, dc: int) -> int:
+        """Index of the tile-window entry ``dr`` rows below and ``dc`` columns ahead of the player's tile."""
+        return I_TILES + (dr - self.rows[0]) * len(self.cols) + dc - self.cols[0]
+
+
+#: v0's observation (46 entries): a 5 x 7 tile window, enemies as (dx, dy, present).
+V0 = Layout(0, range(-3, 2), range(-1, 6), ("dx", "dy", "present"))
+#: v1's observation (63 entries): the window reaches 8 columns ahead (a running jump's length) and each
+#: enemy has its velocity, which v0 left out (an enemy walks either way from its random start).
+V1 = Layout(1, range(-3, 2), range(-1, 9), ("dx", "dy", "vx", "present"))
+LAYOUTS = {len(layout.names): layout for layout in (V0, V1)}
+
+# v0's layout as module names (what the tests and tools of v0 read)
+WIN_ROWS, WIN_COLS = V0.rows, V0.cols
+OBS_NAMES, N_TILES, I_ENEMIES = V0.names, V0.n_tiles, V0.i_enemies
+
+
+def layout_of(obs) -> Layout:
+    """The layout of a platformer observation, told by its length (46: v0, 63: v1)."""
+    try:
+        return LAYOUTS[len(obs)]
+    except KeyError:
+        raise ValueError(f"a platformer observation has {', '.join(map(str, LAYOUTS))} entries, not {len(obs)}") from None
 
 
 class Codes:
@@ -75,8 +109,8 @@ class Codes:
 
 
 def tile_at(obs: np.ndarray, dr: int, dc: int) -> float:
-    """The tile-window entry ``dr`` rows below and ``dc`` columns ahead of the player's tile."""
-    return obs[I_TILES + (dr - WIN_ROWS[0]) * len(WIN_COLS) + dc - WIN_COLS[0]]
+    """The tile-window entry ``dr`` rows below and ``dc`` columns ahead of the player's tile (v0 or v1)."""
+    return obs[layout_of(obs).tile_index(dr, dc)]
 
 
 def heuristic(obs: np.ndarray) -> int:
@@ -85,10 +119,14 @@ def heuristic(obs: np.ndarray) -> int:
     It runs right. Standing, it jumps when a wall, a pit or spikes is within two tiles ahead or
     an enemy is 1.25..3 tiles in front at its height or below ahead, and backs off from an
     enemy closer than that. In the air it holds jump while rising only when a wall, a pit or an
-    enemy is ahead (else the jump stays a short hop).
+    enemy is ahead (else the jump stays a short hop). It reads v0's and v1's observations alike
+    (:func:`layout_of`), and v1's enemy velocities not at all.
     """
+    layout = layout_of(obs)
+    stride, present = len(layout.enemy_fields), layout.present
     enemies = [
-        (obs[k] * ENEMY_VIEW_X, obs[k + 1] * ENEMY_VIEW_Y) for k in (I_ENEMIES, I_ENEMIES + 3) if obs[k + 2] > 0.5
+        (obs[k] * ENEMY_VIEW_X, obs[k + 1] * ENEMY_VIEW_Y)
+        for k in (layout.i_enemies, layout.i_enemies + stride) if obs[k + present] > 0.5
     ]
     if obs[2] < 0.5:  # in the air: hold jump while rising only to clear a wall, a pit or an enemy
         high = any(tile_at(obs, dr, dc) == SOLID_CODE for dr in (-2, -1, 0) for dc in (1, 2, 3))

@@ -69,10 +69,11 @@ class Witness:
     states: int  # standing states it expanded
 
 
-def _search_env(level: Level | PlatformerEnv) -> PlatformerEnv:
+def _search_env(level: Level | PlatformerEnv, env_class: type = PlatformerEnv) -> PlatformerEnv:
     """An env on ``level`` (or ``level`` itself, an env) at its start: the player centred on ``S``,
-    standing still, no enemies."""
-    env = level if isinstance(level, PlatformerEnv) else PlatformerEnv(level=level)
+    standing still, no enemies. ``env_class`` (PlatformerEnv or a subclass: the rules of a
+    version) is the env made for a level."""
+    env = level if isinstance(level, PlatformerEnv) else env_class(level=level)
     _restart(env)
     return env
 
@@ -210,9 +211,11 @@ def is_completable(level: Level, budget: int = DEFAULT_BUDGET, fallback: bool = 
     return completion(level, budget, fallback) is not None
 
 
-def completion(level: Level, budget: int = DEFAULT_BUDGET, fallback: bool = True) -> Witness | None:
-    """The witness :func:`is_completable` accepts, or None."""
-    env = _search_env(level)
+def completion(level: Level, budget: int = DEFAULT_BUDGET, fallback: bool = True,
+               env_class: type = PlatformerEnv) -> Witness | None:
+    """The witness :func:`is_completable` accepts, or None; searched and replayed in an
+    ``env_class`` (a version's rules: ``PlatformerEnv`` is v0's)."""
+    env = _search_env(level, env_class)
     for exact in (False, True) if fallback else (False,):
         witness = find_witness(env, budget, exact=exact)
         if witness is not None and (witness.continuous or replay(env, witness.actions)):

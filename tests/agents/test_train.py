@@ -148,6 +148,8 @@ GAME_BUDGETS = {
     "ggp/Pong-v0": (dict(pop_size=30, generations=8, episodes=1, fitness_key="score"), 0.5),
     "ggp/Platformer-v0": (dict(pop_size=20, generations=4, episodes=1), 10.0),
     "ggp/PlatformerGen-v0": (dict(pop_size=20, generations=4, episodes=1), 10.0),
+    "ggp/Platformer-v1": (dict(pop_size=30, generations=5, episodes=1), 10.0),
+    "ggp/PlatformerGen-v1": (dict(pop_size=30, generations=5, episodes=1), 10.0),
     # seed 0: best 73 -> 93 balanced steps, and 19 -> 47 without velocities
     "ggp/DoublePole-v0": (dict(pop_size=30, generations=6, episodes=1), 10.0),
     "ggp/DoublePoleNoVel-v0": (dict(pop_size=30, generations=6, episodes=1), 10.0),
