@@ -38,6 +38,12 @@ Bars (issue 7) on 20 held-out episodes:
   the episodes (at least 11 of 20), budget 15 min. The issue says "reaches the flag of its
   first level"; this is our reading of it for a stochastic start.
 
+Not in the default list (issue 13's targets: ``--envs 'ggp/Platformer-v1[level=1]' ...``):
+
+- ``ggp/Platformer-v0[level=N]`` and ``ggp/Platformer-v1[level=N]`` for N = 1, 2, 3: trained
+  on level N alone (``env_kwargs={"level": N}``), the flag in at least 90 % (18 of 20) of the
+  held-out episodes, budget 15 min.
+
 A bar that is not met reports the best metric any check reached and the time spent.
 
 The runs are ordinary run directories (``train`` then ``resume``), in a temporary folder or
@@ -82,13 +88,18 @@ CHECK_SHARE = 3.0  # ... and at least this many times the last check's duration
 class Bar:
     """What "solved" means for one env: a metric over the held-out episodes and its threshold."""
 
-    env_id: str
+    name: str  # the env id, with its env_kwargs in brackets when it has some
     text: str  # the bar, for the table
     budget: float  # seconds
     min_chunk: int  # generations between checks, at least
     metric: Callable[[list[float], list[dict]], float]  # (returns, final infos) -> metric
     threshold: float
     show: Callable[[float], str]  # a metric value, for the table
+    env_kwargs: dict | None = None  # the env's arguments (train's env_kwargs)
+
+    @property
+    def env_id(self) -> str:
+        return self.name.split("[")[0]
 
 
 def _mean_return(returns, infos):
@@ -108,7 +119,7 @@ def _flags(returns, infos):
 
 
 BARS = {
-    b.env_id: b
+    b.name: b
     for b in (
         Bar("CartPole-v1", "mean return >= 475", 5.0, 1, _mean_return, 475.0, lambda m: f"mean return {m:.1f}"),
         Bar("ggp/Pong-v0", "wins >= 90 % of games to 11", 120.0, 5, _wins, 18, lambda m: f"{m:.0f}/{HELDOUT} wins"),
@@ -117,6 +128,15 @@ BARS = {
         Bar("ggp/Platformer-v0", "flag of level 1 in > 50 % of episodes", 900.0, 5, _flags, 11, lambda m: f"flag in {m:.0f}/{HELDOUT}"),
     )
 }
+DEFAULT = list(BARS)
+LEVEL_BARS = {  # issue 13: each shipped level learned alone, the flag in 90 % of the held-out episodes
+    b.name: b
+    for version in (0, 1)
+    for level in (1, 2, 3)
+    for b in [Bar(f"ggp/Platformer-v{version}[level={level}]", f"flag of level {level} in >= 90 % of episodes", 900.0, 5,
+                  _flags, 18, lambda m: f"flag in {m:.0f}/{HELDOUT}", {"level": level})]
+}
+BARS.update(LEVEL_BARS)
 
 
 @dataclass
@@ -176,7 +196,8 @@ def solve(bar: Bar, seed: int, run_dir: Path, budget: float, min_chunk_seconds: 
             stop = dict(generations=None, time_limit=trained + min(left, stop_after))
         t = time.perf_counter()
         if generations == 0:
-            result = train(bar.env_id, "neat", seed=seed, fitness_threshold=float("inf"), heldout_episodes=0, out=run_dir, progress=False, **stop)
+            result = train(bar.env_id, "neat", seed=seed, fitness_threshold=float("inf"), heldout_episodes=0, out=run_dir,
+                           progress=False, env_kwargs=bar.env_kwargs, **stop)
         else:
             result = resume(run_dir, **stop)
         per_generation = (time.perf_counter() - t) / max(1, result.generations - generations)
@@ -195,7 +216,7 @@ def solve(bar: Bar, seed: int, run_dir: Path, budget: float, min_chunk_seconds: 
         best = max(best, metric)
         elapsed = time.perf_counter() - start
         print(
-            f"{bar.env_id} seed {seed}: gen {generations}, {elapsed:.1f} s, champion fitness {result.fitness:.4g}, "
+            f"{bar.name} seed {seed}: gen {generations}, {elapsed:.1f} s, champion fitness {result.fitness:.4g}, "
             f"held-out {bar.show(metric)} (check {check:.1f} s)",
             file=sys.stderr,
             flush=True,
@@ -222,7 +243,8 @@ def machine_note() -> str:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--envs", nargs="+", default=list(BARS), metavar="ENV_ID", help=f"envs to run (default: all of {', '.join(BARS)})")
+    parser.add_argument("--envs", nargs="+", default=DEFAULT, metavar="ENV_ID",
+                        help=f"envs to run (default: all of {', '.join(DEFAULT)}; also {', '.join(LEVEL_BARS)})")
     parser.add_argument("--seeds", type=int, default=3, help="seeds 0 .. N-1 per env (default 3); the row is their median")
     parser.add_argument("--budget-scale", type=float, default=1.0, help="multiply every time budget (e.g. 0.1 for a quick check)")
     parser.add_argument("--out", type=Path, default=None,
@@ -262,7 +284,8 @@ def main(argv=None) -> int:
     for env_id in args.envs:
         bar = BARS[env_id]
         budget = bar.budget * args.budget_scale
-        outcomes = [solve(bar, s, out / f"{env_id.replace('/', '-')}-seed{s}", budget, args.min_chunk_seconds) for s in seeds]
+        slug = env_id.replace("/", "-").replace("[", "-").replace("]", "").replace("=", "")
+        outcomes = [solve(bar, s, out / f"{slug}-seed{s}", budget, args.min_chunk_seconds) for s in seeds]
         median = median_time(outcomes)
         n_met = sum(o.met for o in outcomes)
         share = sum(o.check_seconds for o in outcomes) / max(1e-9, sum(o.seconds for o in outcomes))
