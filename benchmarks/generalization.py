@@ -77,8 +77,14 @@ from ggp_agents.training import TrainConfig, TrainResult, heldout_seeds, train  
 from ggp_envs.platformer.generated import PlatformerGenEnv  # noqa: E402
 from ggp_envs.platformer.level import TILE  # noqa: E402
 
-GEN_ID = "ggp/PlatformerGen-v0"
+GEN_ID = "ggp/PlatformerGen-v0"  # the ids played; --version 1 sets them to the -v1 ids (set_version)
 HANDMADE_ID = "ggp/Platformer-v0"
+
+
+def set_version(version: int) -> None:
+    """Play ``ggp/PlatformerGen-v{version}`` and ``ggp/Platformer-v{version}`` from now on."""
+    global GEN_ID, HANDMADE_ID
+    GEN_ID, HANDMADE_ID = f"ggp/PlatformerGen-v{version}", f"ggp/Platformer-v{version}"
 HANDMADE_LEVELS = (1, 2, 3)
 UNSEEN_START = 1_000_000  # unseen level indices start here; training sets are 0 .. N-1 with N below it
 DEFAULT_DIFFICULTY = inspect.signature(PlatformerGenEnv.__init__).parameters["difficulty"].default
@@ -238,7 +244,7 @@ def run_one(n: int, args, out: Path) -> Row:
     """Train on N levels, then play the champion on the training, unseen and hand-made levels."""
     if not 1 <= n <= UNSEEN_START:
         raise ValueError(f"N={n}: expected 1 <= N <= {UNSEEN_START:,}, so that the unseen levels are in no training set")
-    run_dir = out / f"levels{n}-seed{args.seed}"
+    run_dir = out / (f"levels{n}-seed{args.seed}" + (f"-v{args.version}" if args.version else ""))
     if args.reuse and (run_dir / "summary.json").exists():
         training = reused(run_dir, n, args)
     else:
@@ -264,7 +270,7 @@ def reused(run_dir: Path, n: int, args) -> Training:
     """A finished run of ``run_dir`` (``--reuse``), checked to be the one these settings would train."""
     config = load_run(run_dir).config
     want = config["env_kwargs"] == gen_kwargs(n, 0, args.difficulty) and config["train"]["seed"] == args.seed \
-        and config["train"]["episodes"] == episodes_of(args)
+        and config["train"]["episodes"] == episodes_of(args) and config["env_id"] == GEN_ID
     if not want:
         raise ValueError(f"--reuse: {run_dir} was trained with {config['env_kwargs']}, seed {config['train']['seed']}, "
                          f"{config['train']['episodes']} episodes per candidate; these settings ask for {gen_kwargs(n, 0, args.difficulty)}, "
@@ -348,6 +354,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     parser.add_argument("--pop-size", type=int, default=None, help="NEAT population (default the config's)")
     parser.add_argument("--generations", type=int, default=None, help="also stop after this many generations (default: no limit)")
     parser.add_argument("--out", type=Path, default=None, help="directory for the run directories (default: a new temporary one)")
+    parser.add_argument("--version", type=int, choices=(0, 1), default=0,
+                        help="the platformer's version: 0 (default) or 1 (ggp/PlatformerGen-v1 and ggp/Platformer-v1: no wall climbing, "
+                        "a wider observation)")
     parser.add_argument("--reuse", action="store_true",
                         help="play the champions of finished runs already in --out (same N, seed, difficulty) instead of training "
                         "again: to evaluate with other --episodes, --unseen, --max-train-levels")
@@ -367,6 +376,7 @@ def parse_args(argv=None) -> argparse.Namespace:
 
 def main(argv=None) -> int:
     args = parse_args(argv)
+    set_version(args.version)
     out = args.out if args.out is not None else Path(tempfile.mkdtemp(prefix="ggp-generalization-"))
 
     print("`" + shlex.join(["python", "benchmarks/generalization.py", *(sys.argv[1:] if argv is None else argv)]) + "`")
@@ -379,7 +389,7 @@ def main(argv=None) -> int:
           f"({episodes_of(args)} episodes per candidate, on as many distinct levels of the N); {args.minutes:g} min of training per N, "
           f"seed {args.seed}, difficulty {json.dumps(args.difficulty)}. Champion tested greedily, {args.episodes} episode(s) "
           f"per level from the held-out seeds: on the training levels (at most {args.max_train_levels}), on {args.unseen} unseen "
-          f"levels ({UNSEEN_START:,} on) and on {HANDMADE_ID} levels 1-3. Flag = share of episodes ending at the flag; "
+          f"levels ({UNSEEN_START:,} on) of {GEN_ID} and on {HANDMADE_ID} levels 1-3. Flag = share of episodes ending at the flag; "
           f"completion = mean share of the way to the flag; gap = training minus unseen. Run directories: {out}")
     print(flush=True)
     print(markdown_lines(), flush=True)
