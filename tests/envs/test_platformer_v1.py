@@ -114,6 +114,13 @@ def test_v1_plays_v0s_game_elsewhere():
             done = t0 or tr0
 
 
+@pytest.mark.parametrize("difficulty, seeds", [("easy", range(40)), ("medium", range(15)), ("hard", range(15))])
+def test_generated_levels_for_v1_replay_their_proof_in_v1(difficulty, seeds):
+    for seed in seeds:
+        found = generate_checked(seed, difficulty, env_class=PlatformerV1Env)
+        assert found.witness.continuous or replay(PlatformerV1Env(level=found.level), found.witness.actions), seed
+
+
 def test_platformer_gen_v1_levels_are_proven_in_v1s_rules():
     env = PlatformerGenV1Env(num_levels=5)
     for seed in range(5):
