@@ -9,7 +9,7 @@ import pytest
 import ggp_envs  # noqa: F401
 from ggp_envs.platformer.env import PlatformerEnv, heuristic
 from ggp_envs.platformer.generator import generate_checked
-from ggp_envs.platformer.level import ROWS, TILE, parse_level
+from ggp_envs.platformer.level import ROWS, TILE, load_level, parse_level
 from ggp_envs.platformer.observation import ENEMY_VMAX, V0, V1, layout_of, tile_at
 from ggp_envs.platformer.physics import PLAYER_HW
 from ggp_envs.platformer.reachability import completion, replay
@@ -39,6 +39,11 @@ def test_v1_does_not_climb_a_wall_that_v0_climbs(height):
     level = _level(_wall(height))
     assert completion(level, budget=60_000) is not None, "v0's physics climbs it (the bug v1 fixes)"
     assert completion(level, budget=60_000, env_class=PlatformerV1Env) is None
+
+
+def test_the_shipped_levels_are_completable_in_v1():
+    for n in (1, 2, 3):
+        assert completion(load_level(n), env_class=PlatformerV1Env) is not None, n
 
 
 def test_v1_still_jumps_a_wall_a_jump_clears():
