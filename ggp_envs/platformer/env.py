@@ -567,7 +567,7 @@ class PlatformerEnv(GameEnv):
                     d1, e1 = d, e
                 elif d < d2:
                     d2, e2 = d, e
-        velocity = layout.version >= 1
+        velocity = layout.enemy_velocity
         for e in (e1, e2):
             if e is None:
                 obs += (0.0, 0.0, 0.0, 0.0) if velocity else (0.0, 0.0, 0.0)

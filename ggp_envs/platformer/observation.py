@@ -41,6 +41,7 @@ class Layout:
         enemy_low = [0.0 if what == "present" else -1.0 for what in enemy_fields]
         self.low = [-1.0, -1.0, 0.0, 0.0, 0.0] + [-1.0] * self.n_tiles + enemy_low * 2
         self.present = enemy_fields.index("present")  # offset of "present" in an enemy's fields
+        self.enemy_velocity = "vx" in enemy_fields
 
     def tile_index(self, dr: int, dc: int) -> int:
         """Index of the tile-window entry ``dr`` rows below and ``dc`` columns ahead of the player's tile."""
