@@ -246,6 +246,7 @@ def main(argv=None) -> int:
     parser.add_argument("--envs", nargs="+", default=DEFAULT, metavar="ENV_ID",
                         help=f"envs to run (default: all of {', '.join(DEFAULT)}; also {', '.join(LEVEL_BARS)})")
     parser.add_argument("--seeds", type=int, default=3, help="seeds 0 .. N-1 per env (default 3); the row is their median")
+    parser.add_argument("--first-seed", type=int, default=0, help="start the seeds here: --first-seed K --seeds N runs K .. K+N-1 (default 0)")
     parser.add_argument("--budget-scale", type=float, default=1.0, help="multiply every time budget (e.g. 0.1 for a quick check)")
     parser.add_argument("--out", type=Path, default=None,
                         help="directory for the run directories, which `ggp report` and `ggp runs` read (default: a new temporary one)")
@@ -258,6 +259,8 @@ def main(argv=None) -> int:
         parser.error(f"unknown env(s) {', '.join(unknown)}: expected some of {', '.join(BARS)}")
     if args.seeds < 1:
         parser.error(f"--seeds must be at least 1, got {args.seeds}")
+    if args.first_seed < 0:
+        parser.error(f"--first-seed must be at least 0, got {args.first_seed}")
     if not args.budget_scale > 0:
         parser.error(f"--budget-scale must be positive, got {args.budget_scale}")
     if not args.min_chunk_seconds > 0:
@@ -278,7 +281,7 @@ def main(argv=None) -> int:
         f"(at least 11) of the {HELDOUT} episodes. Run directories: {out}"
     )
     print()
-    seeds = list(range(args.seeds))
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     print("| env | bar | budget | " + " | ".join(f"seed {s}" for s in seeds) + " | median time | met within budget | checks (time share) |")
     print("|---|---|---:|" + "---|" * len(seeds) + "---:|---|---:|", flush=True)
     for env_id in args.envs:
