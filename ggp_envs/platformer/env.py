@@ -424,16 +424,18 @@ class PlatformerEnv(GameEnv):
         """Whether the player's feet rest on a solid tile (tile test, a little under the feet)."""
         if self._vy < -1.0:
             return False
-        codes, pw = self._codes, self._pw
+        pw = self._pw
         row = int((self._y + PLAYER_HH + 1.5) // TILE)
         if row < -PAD_TOP or row >= ROWS + PAD_BOTTOM:
             return False
         base = (row + PAD_TOP) * pw + PAD_LEFT
         left = int((self._x - PLAYER_HW + 2.0) // TILE)
         right = int((self._x + PLAYER_HW - 2.0) // TILE)
-        return (codes[base + max(left, -PAD_LEFT)] == SOLID_CODE) or (
-            codes[base + min(right, self._pw - PAD_LEFT - 1)] == SOLID_CODE
-        )
+        return self._is_floor(base + max(left, -PAD_LEFT)) or self._is_floor(base + min(right, pw - PAD_LEFT - 1))
+
+    def _is_floor(self, cell: int) -> bool:
+        """Whether the code-grid cell under the feet holds them: in v0, any solid tile."""
+        return self._codes[cell] == SOLID_CODE
 
     def _touch_items_and_blocks(self) -> float:
         """Coins and spikes the player overlaps; a ``?`` block bumped from below. Returns the reward."""

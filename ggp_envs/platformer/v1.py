@@ -13,11 +13,15 @@ import re
 
 from .env import PlatformerEnv
 from .generated import PlatformerGenEnv
-from .level import ROWS, TILE
-from .observation import PAD_BOTTOM, PAD_LEFT, PAD_TOP, SOLID_CODE, V1, heuristic, tile_at
-from .physics import PLAYER_HH, PLAYER_HW
+from .observation import SOLID_CODE, V1, heuristic, tile_at
 
 __all__ = ["PlatformerGenV1Env", "PlatformerV1Env", "V1Rules", "heuristic", "tile_at"]
+
+
+def _v0_rows(pattern: str) -> str:
+    """The rows of v0's observation table (heading included) whose first cells match ``pattern``."""
+    return "\n".join(line for line in inspect.cleandoc(PlatformerEnv.__doc__).splitlines() if re.match(pattern, line))
+
 
 _OBSERVATION = """## Observation Space
 
@@ -29,19 +33,14 @@ solid tile anywhere below it: a pit). Outside the map left/right is solid, above
 horizontally and +-8 tiles vertically, each with its velocity (an enemy starts walking either
 way); absent ones read 0, 0, 0, 0.
 
-| index | name | meaning | min | max |
-|-------|------|---------|-----|-----|
-| 0 | vx | horizontal velocity / 150 px/s (running top speed) | -1 | 1 |
-| 1 | vy | vertical velocity / 400 px/s, positive = falling | -1 | 1 |
-| 2 | on_ground | 1 when standing on a solid tile | 0 | 1 |
-| 3 | height | height of the feet above the bottom of the map / map height | 0 | 1 |
-| 4 | x_in_tile | the player's x inside its tile column / 16 | 0 | 1 |
+{player_rows}
 | 5-54 | tile_r{dr}_c{dc} | tile window, row-major: dr = -3..+1, dc = -1..+8 (``tile_r-3_c-1`` first) | -1 | 1 |
 | 55 | enemy1_dx | nearest enemy's x minus the player's / 160 px | -1 | 1 |
 | 56 | enemy1_dy | its y minus the player's / 128 px (positive = below) | -1 | 1 |
 | 57 | enemy1_vx | its horizontal velocity / 33 px/s (an enemy's top speed; positive = walking right) | -1 | 1 |
 | 58 | enemy1_present | 1 when an enemy is in view | 0 | 1 |
-| 59-62 | enemy2_dx, enemy2_dy, enemy2_vx, enemy2_present | the second nearest enemy | -1 | 1 |"""
+| 59-62 | enemy2_dx, enemy2_dy, enemy2_vx, enemy2_present | the second nearest enemy | -1 | 1 |""".replace(
+    "{player_rows}", _v0_rows(r"\|(-+| index | [0-4] )\|"))
 
 _HISTORY = """## Version History
 
@@ -68,26 +67,15 @@ def _v1_doc(doc: str, example: str) -> str:
 
 
 class V1Rules:
-    """What v1 changes in v0's env classes (mixed in before them): the layout and the standing test."""
+    """What v1 changes in v0's env classes (mixed in before them): the layout and what counts as a floor."""
 
     layout = V1
     observation_names = V1.names
 
-    def _standing(self) -> bool:
-        """v1's standing test: the feet rest on a solid tile whose tile above is not solid (a wall's
-        face is not a floor)."""
-        if self._vy < -1.0:
-            return False
-        codes, pw = self._codes, self._pw
-        row = int((self._y + PLAYER_HH + 1.5) // TILE)
-        if row < -PAD_TOP or row >= ROWS + PAD_BOTTOM:
-            return False
-        base = (row + PAD_TOP) * pw + PAD_LEFT
-        for c in (int((self._x - PLAYER_HW + 2.0) // TILE), int((self._x + PLAYER_HW - 2.0) // TILE)):
-            c = max(-PAD_LEFT, min(c, pw - PAD_LEFT - 1))
-            if codes[base + c] == SOLID_CODE and (base - pw + c < 0 or codes[base - pw + c] != SOLID_CODE):
-                return True
-        return False
+    def _is_floor(self, cell: int) -> bool:
+        """v1's floor: a solid tile whose tile above is not solid (a wall's face is not a floor)."""
+        codes = self._codes
+        return codes[cell] == SOLID_CODE and (cell < self._pw or codes[cell - self._pw] != SOLID_CODE)
 
 
 class PlatformerV1Env(V1Rules, PlatformerEnv):
