@@ -257,8 +257,7 @@ def generate_checked(seed: int, difficulty="easy", budget: int = 30_000, env_cla
     rng = np.random.default_rng(int(seed))
     for attempt in range(1, MAX_ATTEMPTS + 1):
         level = draw_level(rng, d, int(seed))
-        witness = completion(level, budget, fallback=False) if env_class is None else completion(
-            level, budget, fallback=False, env_class=env_class)
+        witness = completion(level, budget, fallback=False, env_class=env_class)
         if witness is not None:
             return Generated(level, witness, attempt)
     raise RuntimeError(f"no completable level in {MAX_ATTEMPTS} draws for seed {seed} and difficulty {asdict(d)}: "

@@ -69,11 +69,11 @@ class Witness:
     states: int  # standing states it expanded
 
 
-def _search_env(level: Level | PlatformerEnv, env_class: type = PlatformerEnv) -> PlatformerEnv:
+def _search_env(level: Level | PlatformerEnv, env_class: type | None = None) -> PlatformerEnv:
     """An env on ``level`` (or ``level`` itself, an env) at its start: the player centred on ``S``,
     standing still, no enemies. ``env_class`` (PlatformerEnv or a subclass: the rules of a
-    version) is the env made for a level."""
-    env = level if isinstance(level, PlatformerEnv) else env_class(level=level)
+    version; None: PlatformerEnv, v0's) is the env made for a level."""
+    env = level if isinstance(level, PlatformerEnv) else (env_class or PlatformerEnv)(level=level)
     _restart(env)
     return env
 
@@ -212,9 +212,9 @@ def is_completable(level: Level, budget: int = DEFAULT_BUDGET, fallback: bool = 
 
 
 def completion(level: Level, budget: int = DEFAULT_BUDGET, fallback: bool = True,
-               env_class: type = PlatformerEnv) -> Witness | None:
+               env_class: type | None = None) -> Witness | None:
     """The witness :func:`is_completable` accepts, or None; searched and replayed in an
-    ``env_class`` (a version's rules: ``PlatformerEnv`` is v0's)."""
+    ``env_class`` (a version's rules; None: ``PlatformerEnv``, v0's)."""
     env = _search_env(level, env_class)
     for exact in (False, True) if fallback else (False,):
         witness = find_witness(env, budget, exact=exact)
