@@ -1,7 +1,7 @@
 """``ggp/Platformer-v1`` and ``ggp/PlatformerGen-v1``: v0's game with no wall climbing and an observation
 that sees a running jump ahead and which way each enemy walks.
 
-The rules and physics are v0's (:mod:`ggp_envs.platformer.env`) but for the standing test; the
+The rules and physics are v0's (:mod:`ggp_envs.platformer.env`) but for what counts as a floor; the
 observation's layout is :data:`ggp_envs.platformer.observation.V1`. The spec sheets are v0's
 with the sections that differ written anew.
 """
@@ -46,7 +46,8 @@ _HISTORY = """## Version History
 
 - v1: no wall climbing, and a wider observation. In v0 a player falling against a wall's face
   counts as standing (the standing test reads the tile under the feet at the player's edge,
-  which a push into the wall reaches), so pressing jump again climbs a wall of any height. v1
+  which a push into the wall reaches), so pressing jump again climbs walls far higher than a
+  jump (6 and 9 tiles, in the completability search). v1
   stands only on a solid tile whose tile above is not solid. The observation (63 entries) sees
   8 columns ahead instead of 5, and each observed enemy's velocity: an enemy walks either way
   from its random start, and a player without memory could not tell one walking towards it
