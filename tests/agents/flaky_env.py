@@ -22,6 +22,15 @@ TASK_ID = f"flaky_env:{ENV_ID}"
 POISON = 2
 
 
+
+def _first_to_create(path: str) -> bool:
+    """Create ``path``; True for the one caller that made it (atomic across processes), False if it existed."""
+    try:
+        os.close(os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+    except FileExistsError:
+        return False
+    return True
+
 class FlakyEnv(gym.Env):
     """Five steps of a noisy signal; action 2 fails in the way ``failure`` says.
 
@@ -34,7 +43,8 @@ class FlakyEnv(gym.Env):
             returns) when action 2 is taken;
             ``"exit_on_make"``: the process dies as the env is made.
         once: a file path; if given, the failure happens only while that file does not exist,
-            and the file is created just before failing, so a retry succeeds.
+            and the file is created just before failing, so a retry succeeds. Creating it is atomic
+            (``O_EXCL``), so of two workers taking the action at once only one fails.
         length: steps per episode.
         delay, slow_seeds: every step of an episode reset with a seed in ``slow_seeds`` sleeps
             ``delay`` seconds (a slow env: a lower bound on an evaluation's time).
@@ -64,9 +74,7 @@ class FlakyEnv(gym.Env):
     def step(self, action):
         action = int(action)
         if action == POISON and self.failure in ("raise", "exit", "hang"):
-            if self.once is None or not os.path.exists(self.once):
-                if self.once is not None:
-                    open(self.once, "w").close()
+            if self.once is None or _first_to_create(self.once):
                 if self.failure == "raise":
                     raise RuntimeError("flaky env: poisoned action")
                 if self.failure == "hang":
