@@ -138,18 +138,23 @@ class BatchedBackend:
         self._vectors = {}  # sub-env count -> vector env, the two most recently used
         self._singles = [self.env]  # single envs for the tail and for envs without a vector form
         self.retries = 0  # generations evaluated again after a failure, since the backend was made
-        if self.vectorized and compiled.ENABLED:
+        if compiled.ENABLED and adapter.discrete:
             self._prepare_kernels()
 
     def _prepare_kernels(self) -> None:
         """Load the compiled kernels now (or compile them, on a first run) rather than in the first
-        generation: two episodes of a zero network, then a vector step (best effort: a failure shows
-        again, with its cause, when evaluating)."""
+        generation (about 0.3 s from the cache, a whole short run's generation in a fresh process
+        worker): a pass of two zero networks over two rows and its argmax; with a vector env, also
+        two episodes of a zero network and a vector step (best effort: a failure shows again, with
+        its cause, when evaluating)."""
         a = self.adapter
         zero = Network(a.n_inputs, a.n_outputs, (np.zeros((a.n_inputs, a.n_outputs)),), (np.zeros(a.n_outputs),))
         try:
-            self._evaluate([zero, zero], [0])
-            self._vector_env(2).advance(np.full(2, a.start, dtype=np.int64))
+            rows = NetworkRows(stack([zero, zero]), [0, 1])
+            argmax0(rows.activate_columns(np.zeros((a.n_inputs, 2)), rows.initial_state()))
+            if self.vectorized:
+                self._evaluate([zero, zero], [0])
+                self._vector_env(2).advance(np.full(2, a.start, dtype=np.int64))
         except Exception:
             pass
 
