@@ -9,8 +9,8 @@ stop. The env id is resolved once (:func:`ggp_agents.envs.resolve`) and the reso
 travels in the evaluation task. Seeds: :mod:`~ggp_agents.training.seeds`; the champion (chosen on
 validation seeds) and the confirmation of the fitness threshold on fresh seeds before the run
 stops on it: :mod:`~ggp_agents.training.champion_policy`; the run directory's files:
-:mod:`~ggp_agents.training.files`. At the end the champion is evaluated on held-out seeds and
-written to ``champion.json`` (:mod:`ggp_agents.champion`), the result to ``summary.json``; the
+:mod:`~ggp_agents.training.files`. At the end the champion is evaluated on held-out seeds
+(:mod:`~ggp_agents.training.heldout`) and written to ``champion.json`` (:mod:`ggp_agents.champion`), the result to ``summary.json``; the
 run is *solved* only if the held-out mean reaches the threshold, whatever stopped it. On an env
 that plays a set of levels, the held-out episodes play the held-out levels and the files record
 both sets (:mod:`~ggp_agents.training.levels`).
@@ -58,21 +58,19 @@ from ggp_agents.champion import save_champion
 from ggp_agents.config import atomic_write_text, decode_nonfinite, loads_checked, strict_dumps
 from ggp_agents.envs import TWO_PLAYER, agent_spaces, resolve
 from ggp_agents.evaluation.backends import make_backend, resolve_backend_name
-from ggp_agents.evaluation.batched import BatchedBackend
 from ggp_agents.evaluation.core import EnvTask, EvaluationError, OutOfTime, time_budget
-from ggp_agents.evaluation.serial import RetryingEnv, evaluate_candidate
 from ggp_agents.selfplay import SelfPlayConfig, SelfPlayTask
 from ggp_agents.spaces import SpaceAdapter
 from ggp_agents.training.bounds import check_memory, check_workers, check_workers_backend
 from ggp_agents.training.champion_policy import ChampionPolicy, top_candidates
 from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config
 from ggp_agents.training.files import RunFiles
+from ggp_agents.training.heldout import play_heldout
 from ggp_agents.training.levels import RunLevels
 from ggp_agents.training.lock import RunLock
 from ggp_agents.training.progress import progress_bar
 from ggp_agents.training.result import NoChampionError, TrainResult, log_row
 from ggp_agents.training.run_dir import check_same_levels, default_run_dir, os_error, os_reason, refuse_existing
-from ggp_envs import compiled
 
 __all__ = ["NoChampionError", "TrainResult", "resume", "train"]
 
@@ -258,12 +256,11 @@ class _Run:
         self.elapsed = float(t["elapsed"]) + spent
         return "time_limit"
 
-    def generations(self) -> str:
-        """Ask, evaluate, tell, log and checkpoint until :meth:`stop_reason` gives one; the reason."""
-        cfg, strategy = self.cfg, self.strategy
+    def start_backend(self):
+        """The run's backend, with the state a checkpoint saved for it (self-play's hall of fame)."""
+        cfg = self.cfg
         try:
-            backend = self.backend = make_backend(cfg.backend, self.task, workers=cfg.workers, address=cfg.address,
-                                                  timeout=cfg.worker_timeout)
+            backend = make_backend(cfg.backend, self.task, workers=cfg.workers, address=cfg.address, timeout=cfg.worker_timeout)
         except KeyboardInterrupt:  # Ctrl-C or SIGTERM while workers or Ray start: the checkpoints on disk are the run's
             print(f"\ninterrupted while the {cfg.backend} backend started: nothing was lost (the checkpoint of generation "
                   f"{self.strategy.generation} is on disk); continue with:\n  ggp resume {self.run_dir}")
@@ -274,44 +271,18 @@ class _Run:
             except ValueError as e:
                 backend.close()
                 raise ValueError(f"{self.files.loaded_from}: field 'backend' is not a {backend.name} state this ggp reads: {e}") from None
+        return backend
+
+    def generations(self) -> str:
+        """Ask, evaluate, tell, log and checkpoint until :meth:`stop_reason` gives one; the reason."""
+        cfg, strategy = self.cfg, self.strategy
+        backend = self.backend = self.start_backend()
         self.snapshot()
         bar = progress_bar(cfg, self.progress, strategy.generation)
         stopped_by = None
         try:
             while (stopped_by := self.stop_reason()) is None:
-                start = self._generation_start = time.perf_counter()
-                retries_before = backend.retries
-                candidates = strategy.ask()
-                networks = [strategy.network(c) for c in candidates]
-                seeds = self.streams.generation(strategy.generation, cfg.episodes)
-                result = backend.evaluate(networks, seeds)
-                if not np.isfinite(np.asarray(result.fitnesses, dtype=np.float64)).any():
-                    raise EvaluationError(
-                        f"every candidate's fitness on {self.env_id} in generation {strategy.generation + 1} is NaN or infinite: "
-                        "the env's rewards (or its fitness_key values) are not finite numbers. A candidate whose fitness is "
-                        "not finite counts as the worst; when all are, the env needs fixing"
-                    )
-                top = top_candidates(strategy, candidates, result.fitnesses, self.champions.shortlist)
-                metrics = strategy.tell(result.fitnesses)
-                result.steps += self.champions.update(top, networks, backend)
-                result.steps += self.champions.confirm(self.threshold, backend)
-                seconds = time.perf_counter() - start
-                self.elapsed += seconds
-                self.evaluations += len(candidates)
-                self.env_steps += result.steps
-                retried = backend.retries - retries_before
-                self.retries += retried
-                row = log_row(strategy.generation, networks, result, seconds, metrics, {
-                    "best_so_far": strategy.best_fitness, **self.champion_figures(),
-                    "evaluations": self.evaluations, "env_steps": self.env_steps, "elapsed": self.elapsed, "retries": retried,
-                })
-                if (levels := self.levels.labels(seeds)) is not None:
-                    row["levels"] = levels  # the level each training episode played
-                if hasattr(backend, "after_generation"):  # a stateful evaluator (self-play's hall of fame)
-                    row.update(backend.after_generation(strategy, result) or {})
-                self.last_best = row["best"]
-                self.files.append_log(row)
-                self._last_row = row
+                row = self.generation(backend)
                 self.snapshot()
                 if bar is not None:
                     bar.update(row, self.elapsed)
@@ -331,6 +302,44 @@ class _Run:
             bar.close()
         self.checkpoint()
         return stopped_by
+
+    def generation(self, backend) -> dict:
+        """One generation: ask, compile, evaluate, tell, champion, confirm, log; its log row."""
+        cfg, strategy = self.cfg, self.strategy
+        start = self._generation_start = time.perf_counter()
+        retries_before = backend.retries
+        candidates = strategy.ask()
+        networks = [strategy.network(c) for c in candidates]
+        seeds = self.streams.generation(strategy.generation, cfg.episodes)
+        result = backend.evaluate(networks, seeds)
+        if not np.isfinite(np.asarray(result.fitnesses, dtype=np.float64)).any():
+            raise EvaluationError(
+                f"every candidate's fitness on {self.env_id} in generation {strategy.generation + 1} is NaN or infinite: "
+                "the env's rewards (or its fitness_key values) are not finite numbers. A candidate whose fitness is "
+                "not finite counts as the worst; when all are, the env needs fixing"
+            )
+        top = top_candidates(strategy, candidates, result.fitnesses, self.champions.shortlist)
+        metrics = strategy.tell(result.fitnesses)
+        result.steps += self.champions.update(top, networks, backend)
+        result.steps += self.champions.confirm(self.threshold, backend)
+        seconds = time.perf_counter() - start
+        self.elapsed += seconds
+        self.evaluations += len(candidates)
+        self.env_steps += result.steps
+        retried = backend.retries - retries_before
+        self.retries += retried
+        row = log_row(strategy.generation, networks, result, seconds, metrics, {
+            "best_so_far": strategy.best_fitness, **self.champion_figures(),
+            "evaluations": self.evaluations, "env_steps": self.env_steps, "elapsed": self.elapsed, "retries": retried,
+        })
+        if (levels := self.levels.labels(seeds)) is not None:
+            row["levels"] = levels  # the level each training episode played
+        if hasattr(backend, "after_generation"):  # a stateful evaluator (self-play's hall of fame)
+            row.update(backend.after_generation(strategy, result) or {})
+        self.last_best = row["best"]
+        self.files.append_log(row)
+        self._last_row = row
+        return row
 
     def champion_figures(self) -> dict:
         """The champion's columns of a log row."""
@@ -359,7 +368,10 @@ class _Run:
         # saved before the held-out episodes: if they fail, the champion is not lost
         self.save_champion(network, genome, fitness, {"episodes": cfg.heldout_episodes, "mean": None, "std": None,
                                                       "fitness_key": cfg.fitness_key})
-        heldout, retries = self.heldout(network)
+        heldout, retries = [], 0
+        if cfg.heldout_episodes:  # on a level set: the held-out levels
+            heldout, retries = play_heldout(self.levels.heldout_task, network, self.streams.heldout(cfg.heldout_episodes), self.env_id,
+                                            cfg.fitness_key)
         mean = float(np.mean(heldout)) if heldout else float("nan")
         std = float(np.std(heldout)) if heldout else float("nan")
         solved = None if self.threshold is None or not heldout else bool(mean >= self.threshold)
@@ -388,35 +400,6 @@ class _Run:
                                                       "fitness_key": cfg.fitness_key, "retries": retries})
         atomic_write_text(self.run_dir / "summary.json", strict_dumps(result.summary(), indent=2) + "\n")
         return result
-
-    def heldout(self, network) -> tuple[list[float], int]:
-        """The champion's fitness on each held-out seed, and how many episodes were retried: as in
-        training (:class:`~ggp_agents.evaluation.serial.RetryingEnv`), an episode that raises is
-        played once more on a fresh env, then reported."""
-        cfg = self.cfg
-        if not cfg.heldout_episodes:
-            return [], 0
-        task, seeds = self.levels.heldout_task, self.streams.heldout(cfg.heldout_episodes)  # on a level set: the held-out levels
-        if compiled.ENABLED and task.env.vector and not task.env.two_player:
-            # With the compiled kernels an env with a vector form plays each episode on the batched backend:
-            # the same fitness, bit for bit, and the same retry rule (a champion's long episodes go by guessed rounds).
-            batched = BatchedBackend(task)
-            try:
-                return [float(batched.evaluate([network], [s]).fitnesses[0]) for s in seeds], batched.retries
-            except EvaluationError as e:
-                raise EvaluationError(f"the champion's held-out episodes on {self.env_id}: {e}; champion.json is saved, without held-out "
-                                      "figures") from e
-            finally:
-                batched.close()
-        runner = RetryingEnv(task.make)
-        try:
-            fitnesses = [runner.run(f"the champion's held-out episode on {self.env_id} (seed {s})", evaluate_candidate, network, [s],
-                                    cfg.fitness_key)[0] for s in seeds]
-        except EvaluationError as e:
-            raise EvaluationError(f"{e}; champion.json is saved, without held-out figures") from e
-        finally:
-            runner.close()
-        return fitnesses, runner.retries
 
     def save_champion(self, network, genome, fitness: float, heldout: dict) -> None:
         cfg = self.cfg
