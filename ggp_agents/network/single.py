@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -130,11 +131,16 @@ class Network:
         """Per layer, the columns with a non-zero weight (what :meth:`activate_batch` adds)."""
         return tuple(np.flatnonzero(np.any(w != 0, axis=1)).tolist() for w in self.weights)
 
-    def __getstate__(self) -> dict:  # the cached plans are rebuilt where they are used
-        state = dict(self.__dict__)
-        for name in ("plan", "recurrent_plan", "_rows", "_recurrent_rows"):
-            state.pop(name, None)
-        return state
+    def __reduce__(self):
+        """Pickled as its fields with every float64 array in one buffer: what a process or Ray worker
+        receives each generation, 3-5x faster to pickle and 2-4x to unpickle than the arrays one by
+        one (``benchmarks/scaling.py``). The cached plans are left out: rebuilt where they are used."""
+        fields = (self.n_inputs, self.n_outputs, self.hidden_activation, self.output_activation, self.node_keys)
+        arrays = self.weights + self.biases + self.recurrent
+        if all(a.dtype == np.float64 for a in arrays):
+            blob = b"".join(a.tobytes() for a in arrays)
+            return _unpickle_packed, (*fields, tuple(a.shape for a in arrays), len(self.recurrent), blob)
+        return _unpickle, (*fields, self.weights, self.biases, self.recurrent)
 
     def activate(self, x, state: list | None = None) -> np.ndarray:
         """Outputs for one input vector of length ``n_inputs``; a recurrent network reads and updates
@@ -278,3 +284,21 @@ class Network:
                 if not np.isfinite(array).all():
                     raise ValueError(f"field 'network.{part}[{i}]' holds NaN or infinite values; a network's weights must be finite numbers")
         return network
+
+
+def _unpickle(n_inputs, n_outputs, hidden_activation, output_activation, node_keys, weights, biases, recurrent) -> Network:
+    return Network.prechecked(n_inputs, n_outputs, weights, biases, hidden_activation, output_activation, node_keys, recurrent)
+
+
+def _unpickle_packed(n_inputs, n_outputs, hidden_activation, output_activation, node_keys, shapes, n_recurrent, blob) -> Network:
+    """A :class:`Network` from :meth:`Network.__reduce__`'s buffer: each array a view of one copy of it."""
+    flat = np.frombuffer(blob, dtype=np.float64).copy()
+    arrays, at = [], 0
+    for shape in shapes:
+        size = math.prod(shape)
+        arrays.append(flat[at : at + size].reshape(shape))
+        at += size
+    layers = (len(shapes) - n_recurrent) // 2
+    return _unpickle(n_inputs, n_outputs, hidden_activation, output_activation, node_keys, tuple(arrays[:layers]),
+                     tuple(arrays[layers : 2 * layers]), tuple(arrays[2 * layers :]))
+

@@ -1,4 +1,5 @@
 import json
+import pickle
 
 import numpy as np
 import pytest
@@ -54,6 +55,33 @@ def test_json_round_trip_is_exact():
     back = Network.from_dict(json.loads(json.dumps(net.to_dict())))
     X = rng.normal(size=(10, 3))
     np.testing.assert_array_equal(back.activate_batch(X), net.activate_batch(X))
+
+
+@pytest.mark.parametrize("kind", ["feed-forward", "recurrent", "float32"])
+def test_a_pickled_network_is_the_same_network_and_leaves_its_cached_plans_behind(kind):
+    rng = np.random.default_rng(3)
+    net = random_network(rng, 3, 2, [4, 0, 2], act="tanh")
+    if kind == "recurrent":
+        recurrent = tuple(rng.normal(size=(net.n_nodes, w.shape[1])) for w in net.weights)
+        net = Network(3, 2, net.weights, net.biases, "tanh", "relu", node_keys=tuple(range(net.n_nodes)), recurrent=recurrent)
+    elif kind == "float32":
+        net = Network(3, 2, tuple(w.astype(np.float32) for w in net.weights), tuple(b.astype(np.float32) for b in net.biases), "tanh", "tanh")
+    text = pickle.dumps(net)
+    assert net.plan  # built and cached now: not pickled
+    assert pickle.dumps(net) == text
+    back = pickle.loads(text)
+    assert "plan" not in back.__dict__
+    for name in ("n_inputs", "n_outputs", "hidden_activation", "output_activation", "node_keys"):
+        assert getattr(back, name) == getattr(net, name)
+    for field in ("weights", "biases", "recurrent"):
+        assert len(getattr(back, field)) == len(getattr(net, field))
+        for a, b in zip(getattr(back, field), getattr(net, field)):
+            assert a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+    X = rng.normal(size=(6, 3))
+    state, back_state = net.initial_state(), back.initial_state()
+    for x in X:
+        np.testing.assert_array_equal(back.activate(x, back_state), net.activate(x, state))
+    assert back.plan == net.plan
 
 
 @pytest.mark.parametrize("name", sorted(ACTIVATIONS))
