@@ -28,7 +28,7 @@ A backend may keep state of its own (self-play's hall of fame): then it also has
 (a generation's lockstep costs about the same per step on any share of it, so splitting it over
 workers gained at most 1.2x of CPU time at two workers); for an env without one, ``process``
 with one worker per spare CPU when there are at least two (:func:`spare_cpus`: the CPUs this
-process may use, less the load of other processes) and a fresh worker process knows the env id
+process may use, less the load of other processes, now or over the last minute, whichever is lower) and a fresh worker process knows the env id
 (one of ggp's, a Gymnasium built-in, a ``"module:Id"`` id), else ``batched`` (its single envs in
 lockstep with one network pass per step: 1.4-1.8x the serial loop on CartPole-v1, as fast on
 the platformer). Every backend gives the same results, so the choice changes only the speed.
@@ -37,6 +37,7 @@ the platformer). Every backend gives the same results, so the choice changes onl
 from __future__ import annotations
 
 import os
+import time
 from typing import Protocol
 
 import gymnasium as gym
@@ -49,7 +50,7 @@ from ggp_agents.evaluation.serial import SerialBackend
 from ggp_agents.network import Network
 from ggp_agents.selfplay.backend import SelfPlayBackend
 
-__all__ = ["BACKENDS", "CHOICES", "Backend", "auto_workers", "make_backend", "resolve_backend_name", "spare_cpus"]
+__all__ = ["BACKENDS", "CHOICES", "Backend", "auto_workers", "cpus_busy_now", "make_backend", "resolve_backend_name", "spare_cpus"]
 
 #: Backend names :func:`make_backend` builds.
 BACKENDS = ("serial", "process", "ray", "batched")
@@ -69,14 +70,44 @@ class Backend(Protocol):
 
 
 def spare_cpus() -> int:
-    """The CPUs this process may run on (its affinity) less the other processes' load (the
-    1-minute load average, this process counted out), at least 1."""
+    """The CPUs this process may run on (its affinity) less the other processes' load, at least 1.
+
+    The load is the 1-minute load average (this process counted out) or, where Linux tells it
+    (:func:`cpus_busy_now`), the CPUs busy over the last fifth of a second, whichever leaves more
+    spare: the load average trails by minutes, so a run started right after another (its workers
+    just gone) would see the other's load and take one CPU. (A job started in the last seconds is
+    not in either figure, as before.)"""
     usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     try:
         others = max(0.0, os.getloadavg()[0] - 1.0)
     except (AttributeError, OSError):  # no load average (Windows)
         others = 0.0
+    busy = cpus_busy_now()
+    if busy is not None:
+        others = min(others, busy)
     return max(1, int(usable - others + 0.5))
+
+
+def cpus_busy_now(interval: float = 0.2) -> float | None:
+    """How many CPUs of the machine were busy over the next ``interval`` seconds (this process
+    sleeps meanwhile), from Linux's ``/proc/stat``; None where it cannot be read."""
+
+    def busy_and_total():
+        with open("/proc/stat", encoding="ascii") as f:
+            fields = [int(v) for v in f.readline().split()[1:]]
+        idle = fields[3] + (fields[4] if len(fields) > 4 else 0)  # idle + iowait
+        total = sum(fields[:8])  # guest time is already in user time
+        return total - idle, total
+
+    try:
+        busy0, total0 = busy_and_total()
+        time.sleep(interval)
+        busy1, total1 = busy_and_total()
+    except (OSError, ValueError, IndexError):
+        return None
+    if total1 <= total0:
+        return None
+    return (busy1 - busy0) / (total1 - total0) * (os.cpu_count() or 1)
 
 
 def _fresh_process_knows(task: EnvTask) -> bool:

@@ -545,9 +545,35 @@ def test_spare_cpus_counts_out_the_load_of_other_processes(monkeypatch):
 
     monkeypatch.undo()  # the real function, not the tests' pinned one
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(16)), raising=False)
+    monkeypatch.setattr(backends, "cpus_busy_now", lambda: None)  # no /proc/stat: the load average alone
     monkeypatch.setattr(os, "getloadavg", lambda: (1.0, 1.0, 1.0))  # this process alone
     assert backends.spare_cpus() == 16
     monkeypatch.setattr(os, "getloadavg", lambda: (5.2, 5.0, 5.0))
     assert backends.spare_cpus() == 12
     monkeypatch.setattr(os, "getloadavg", lambda: (40.0, 40.0, 40.0))
     assert backends.spare_cpus() == 1
+    # the load average trails: the CPUs busy now count where they leave more spare (an earlier run's workers just gone)
+    monkeypatch.setattr(backends, "cpus_busy_now", lambda: 0.3)
+    assert backends.spare_cpus() == 16
+    monkeypatch.setattr(backends, "cpus_busy_now", lambda: 6.0)
+    assert backends.spare_cpus() == 10
+    monkeypatch.setattr(os, "getloadavg", lambda: (5.2, 5.0, 5.0))
+    assert backends.spare_cpus() == 12  # ... and the load average where it leaves more
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/stat"), reason="Linux's /proc/stat")
+def test_cpus_busy_now_sees_a_busy_process():
+    import subprocess
+
+    from ggp_agents.evaluation.backends import cpus_busy_now
+
+    idle = cpus_busy_now()
+    assert idle is not None and 0.0 <= idle <= os.cpu_count()
+    spin = "import time\nend = time.monotonic() + 5\nwhile time.monotonic() < end: pass"
+    busy = subprocess.Popen([sys.executable, "-c", spin])
+    try:
+        time.sleep(0.3)  # past its start-up
+        assert cpus_busy_now(0.5) >= 0.7  # one process spinning: about one CPU busy, whatever else runs
+    finally:
+        busy.kill()
+        busy.wait()
