@@ -301,4 +301,3 @@ def _unpickle_packed(n_inputs, n_outputs, hidden_activation, output_activation, 
     layers = (len(shapes) - n_recurrent) // 2
     return _unpickle(n_inputs, n_outputs, hidden_activation, output_activation, node_keys, tuple(arrays[:layers]),
                      tuple(arrays[layers : 2 * layers]), tuple(arrays[2 * layers :]))
-
