@@ -144,17 +144,18 @@ class BatchedBackend:
     def _prepare_kernels(self) -> None:
         """Load the compiled kernels now (or compile them, on a first run) rather than in the first
         generation (about 0.3 s from the cache, a whole short run's generation in a fresh process
-        worker): a pass of two zero networks over two rows and its argmax; with a vector env, also
-        two episodes of a zero network and a vector step (best effort: a failure shows again, with
-        its cause, when evaluating)."""
+        worker): with a vector env, two episodes of a zero network and a vector step; else a pass of
+        two zero networks over two rows and its argmax (best effort: a failure shows again, with its
+        cause, when evaluating)."""
         a = self.adapter
         zero = Network(a.n_inputs, a.n_outputs, (np.zeros((a.n_inputs, a.n_outputs)),), (np.zeros(a.n_outputs),))
         try:
-            rows = NetworkRows(stack([zero, zero]), [0, 1])
-            argmax0(rows.activate_columns(np.zeros((a.n_inputs, 2)), rows.initial_state()))
-            if self.vectorized:
+            if self.vectorized:  # the vector phase's network pass and argmax, its step and observation
                 self._evaluate([zero, zero], [0])
                 self._vector_env(2).advance(np.full(2, a.start, dtype=np.int64))
+            else:  # single envs in lockstep: the network pass and argmax alone
+                rows = NetworkRows(stack([zero, zero]), [0, 1])
+                argmax0(rows.activate_columns(np.zeros((a.n_inputs, 2)), rows.initial_state()))
         except Exception:
             pass
 

@@ -112,7 +112,8 @@ class _Run:
                                      selfplay=self.selfplay_cfg.to_dict())
         else:
             self.task = EnvTask(env, fitness_key=cfg.fitness_key, output_activation=algo_cfg.output_activation)
-            check_workers(resolve_backend_name(cfg.backend, self.task), cfg.workers)
+            if cfg.workers is not None:  # (resolving auto reads the CPUs busy, 0.2 s; make_backend does it again)
+                check_workers(resolve_backend_name(cfg.backend, self.task), cfg.workers)
         self.levels = RunLevels(self.task, heldout_env_kwargs, cfg.cover_levels)  # the level sets, and the held-out task
         self.streams = self.levels.streams(cfg.seed)
         self.level_record = self.levels.record(self.streams, cfg.validation_episodes, cfg.heldout_episodes)

@@ -22,7 +22,6 @@ TASK_ID = f"flaky_env:{ENV_ID}"
 POISON = 2
 
 
-
 def _first_to_create(path: str) -> bool:
     """Create ``path``; True for the one caller that made it (atomic across processes), False if it existed."""
     try:
@@ -30,6 +29,7 @@ def _first_to_create(path: str) -> bool:
     except FileExistsError:
         return False
     return True
+
 
 class FlakyEnv(gym.Env):
     """Five steps of a noisy signal; action 2 fails in the way ``failure`` says.
