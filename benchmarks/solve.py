@@ -177,8 +177,10 @@ def play_heldout(run_dir: Path, seed: int) -> tuple[list[float], list[dict]]:
     return returns, infos
 
 
-def solve(bar: Bar, seed: int, run_dir: Path, budget: float, min_chunk_seconds: float = MIN_CHUNK_SECONDS) -> Outcome:
-    """Train ``bar.env_id`` with the default configuration until its champion meets the bar or ``budget`` runs out."""
+def solve(bar: Bar, seed: int, run_dir: Path, budget: float, min_chunk_seconds: float = MIN_CHUNK_SECONDS,
+          init_from: Path | None = None) -> Outcome:
+    """Train ``bar.env_id`` with the default configuration until its champion meets the bar or ``budget`` runs out
+    (from the population of the run in ``init_from``, if given: benchmarks/curriculum.py)."""
     start = time.perf_counter()
     chunk_seconds = min(min_chunk_seconds, budget / 12)
     generations, trained = 0, 0.0  # trained: the trainer's own elapsed seconds
@@ -197,7 +199,7 @@ def solve(bar: Bar, seed: int, run_dir: Path, budget: float, min_chunk_seconds: 
         t = time.perf_counter()
         if generations == 0:
             result = train(bar.env_id, "neat", seed=seed, fitness_threshold=float("inf"), heldout_episodes=0, out=run_dir,
-                           progress=False, env_kwargs=bar.env_kwargs, **stop)
+                           progress=False, env_kwargs=bar.env_kwargs, init_from=init_from, **stop)
         else:
             result = resume(run_dir, **stop)
         per_generation = (time.perf_counter() - t) / max(1, result.generations - generations)

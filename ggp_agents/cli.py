@@ -275,7 +275,11 @@ def cmd_train(args) -> int:
     if args.time_limit is not None and args.generations is None:
         settings["generations"] = None  # a time budget alone: no generation limit
     algorithm = settings.pop("algorithm", "neat")
-    config = _algorithm_config(algorithm, args.config, args.pop_size)
+    pop_size = None
+    if args.init_from is not None and args.config is None:  # the source run's config (train checks --pop-size against it)
+        config, pop_size = None, args.pop_size
+    else:
+        config = _algorithm_config(algorithm, args.config, args.pop_size)
     out = args.out
     if out is None:  # say where the run goes before it starts (the summary says it again at the end)
         from ggp_agents.training.run_dir import default_run_dir
@@ -284,8 +288,8 @@ def cmd_train(args) -> int:
         print(f"run directory: {out} (--out DIR chooses another)", flush=True)
     start = time.perf_counter()
     result = train(
-        args.env_id, algorithm, config=config, env_kwargs=env_kwargs, out=out, progress=not args.quiet,
-        selfplay=args.selfplay_config, heldout_env_kwargs=heldout_env_kwargs, **settings
+        args.env_id, algorithm, config=config, pop_size=pop_size, env_kwargs=env_kwargs, out=out, progress=not args.quiet,
+        selfplay=args.selfplay_config, heldout_env_kwargs=heldout_env_kwargs, init_from=args.init_from, **settings
     )
     _print_summary(result, time.perf_counter() - start)
     return 0
@@ -634,6 +638,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "trained on (e.g. --env-arg 'level=[1, 2]' --heldout-env-arg 'level=[3]'); default: the env's unseen levels "
                    "where it names them (ggp/PlatformerGen-v0 with num_levels=N: from start_level+N on), else the training env")
     p.add_argument("--config", metavar="FILE", help="the algorithm's config, a .toml or .json file of NEATConfig or CNEConfig fields")
+    p.add_argument("--init-from", metavar="RUN_DIR",
+                   help="start from the population of another run (its newest checkpoint) on this env, with this run's seed: a "
+                   "staged curriculum, e.g. a practice level first; the same algorithm and spaces; its algorithm config unless --config")
     p.add_argument("--selfplay-config", metavar="FILE",
                    help="for a two-player id (ggp/pong_v0): a .toml or .json file of SelfPlayConfig fields (match length, opponents, hall of fame)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (the summary is still printed)")

@@ -163,6 +163,32 @@ class Strategy(ABC):
     def candidate_from_data(self, data) -> Any:
         ...
 
+    def start_from(self, state: dict) -> None:
+        """Start this new strategy from the candidates of another run's ``state`` (a :meth:`state_dict`
+        of the same algorithm, network sizes and population size): a staged curriculum, or a
+        population carried over to a related env.
+
+        What the candidates are carries over (for NEAT also its species, their representatives, the
+        compatibility threshold and the innovation numbers); what was measured does not, since a
+        fitness on another env is another measure: generation 0, no best, and the algorithm's
+        fitness history (NEAT's species' best fitness and stagnation clock) starts afresh. The
+        strategy keeps its own seed and generator, so two runs from one population with other
+        seeds differ. A ``RuntimeError`` once the strategy has asked for its first generation.
+        """
+        if self.generation or self._pending is not None:
+            raise RuntimeError("start_from() starts a new strategy: call it before the first ask()")
+        seed, rng_state = self.seed, self.rng.bit_generator.state
+        self.load_state_dict(state)
+        self.seed, self.generation, self.best, self.best_fitness, self._pending = seed, 0, None, -math.inf, None
+        self.rng = np.random.default_rng()
+        self.rng.bit_generator.state = rng_state
+        self._start_afresh()
+
+    def _start_afresh(self) -> None:
+        """After :meth:`start_from` loaded another run's state: forget what it measured (the base
+        class has reset the generation and the best; an algorithm resets its own history here)."""
+        return None  # an algorithm without a fitness history of its own (CNE) has nothing to reset
+
     # --------------------------------------------------------------- plain data
     def state_dict(self) -> dict:
         """Everything needed to continue exactly: JSON-ready plain data."""

@@ -154,6 +154,12 @@ class NEAT(Strategy):
             "innovations": self.innovations.state(),
         }
 
+    def _start_afresh(self) -> None:
+        if len(self.population) != self.config.pop_size:
+            raise ValueError(f"the state holds {len(self.population)} genomes, this config has pop_size={self.config.pop_size}")
+        for s in self.species:  # the species stay; their bests were another env's fitness
+            s.best_fitness, s.last_improved, s.created = -np.inf, 0, 0
+
     def _load_state(self, state: dict) -> None:
         self.population = [Genome.from_data(g) for g in state["population"]]
         self.species = [Species.from_data(s) for s in state["species"]]

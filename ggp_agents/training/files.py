@@ -83,11 +83,13 @@ def _stamp() -> str:
 def config_hash(config: dict) -> str:
     """SHA-256 of what decides a run's course in ``config``: the env, its arguments and spaces, the
     training settings but the stop settings and the backend (:data:`NOT_HASHED`), the algorithm and
-    self-play configs. Two runs with the same hash and seed give the same result."""
+    self-play configs, and the run it started from, if any. Two runs with the same hash and seed give the same result."""
     train = {k: v for k, v in config["train"].items() if k not in NOT_HASHED}
     keyed = {k: config.get(k) for k in ("env_id", "env_kwargs", "algorithm_config", "selfplay_config", "spaces")}
     if config.get("heldout_env_kwargs"):  # only when set, so that the hash of a run from before them is unchanged
         keyed["heldout_env_kwargs"] = config["heldout_env_kwargs"]
+    if config.get("init_from"):  # the population it started from, by its identity (not by where it lay)
+        keyed["init_from"] = {k: config["init_from"].get(k) for k in ("run_id", "config_hash", "generation")}
     return hashlib.sha256(strict_dumps({**keyed, "train": train}, sort_keys=True).encode()).hexdigest()
 
 
@@ -125,6 +127,7 @@ def _check_config(data: dict, path) -> dict:
     check_field(data, "selfplay_config", (dict, type(None)), path, optional=True)
     check_field(data, "heldout_env_kwargs", (dict, type(None)), path, optional=True)
     check_field(data, "levels", (dict, type(None)), path, optional=True)
+    check_field(data, "init_from", (dict, type(None)), path, optional=True)
     check_field(data, "fitness_threshold", (float, type(None)), path, optional=True)
     check_field(data, "run_id", (str, type(None)), path, optional=True)
     check_field(data, "config_hash", (str, type(None)), path, optional=True)
@@ -239,9 +242,10 @@ class RunFiles:
             raise ValueError(f"{path}: field 'generation' is {data['generation']}, but the file is named for generation {generation}")
         return data
 
-    def latest_checkpoint(self) -> dict:
+    def latest_checkpoint(self, set_aside: bool = True) -> dict:
         """The newest checkpoint of this run that reads (see the module docstring); FileNotFoundError
-        when there is none."""
+        when there is none. ``set_aside=False`` leaves unreadable newer ones where they are (for a
+        reader that does not own the run, as another run started from its population)."""
         unreadable, foreign = [], []
         for generation, path in self._numbered():
             try:
@@ -256,6 +260,9 @@ class RunFiles:
                       f"this run: {self.run_id}, {str(self.hash)[:12]}); not loaded, left as it is")
                 continue
             for bad, error in unreadable:
+                if not set_aside:
+                    _warn(f"the newest checkpoint {bad} cannot be read ({error}); reading {path}")
+                    continue
                 aside = bad.with_name(f"{bad.name}.bad-{_stamp()}")
                 bad.rename(aside)
                 _warn(f"the newest checkpoint {bad} cannot be read ({error}); kept as {aside.name}; resuming from {path}")

@@ -66,6 +66,7 @@ from ggp_agents.training.champion_policy import ChampionPolicy, top_candidates
 from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config
 from ggp_agents.training.files import RunFiles
 from ggp_agents.training.heldout import play_heldout
+from ggp_agents.training.init_from import check_source, read_source
 from ggp_agents.training.levels import RunLevels
 from ggp_agents.training.lock import RunLock
 from ggp_agents.training.progress import progress_bar
@@ -129,6 +130,7 @@ class _Run:
         self._generation_start = time.perf_counter()  # when the generation running now started
         self._written = None  # the generation of the last checkpoint written or loaded
         self._backend_state = None
+        self.init_from = None  # the record of the run whose population this one started from (init_from.py)
 
     # ------------------------------------------------------------------ files
     def write_config(self) -> None:
@@ -142,7 +144,20 @@ class _Run:
             "selfplay_config": None if self.selfplay_cfg is None else self.selfplay_cfg.to_dict(),
             "fitness_threshold": self.threshold,
             "spaces": self.adapter.signature(),
+            **({"init_from": self.init_from} if self.init_from is not None else {}),
         })
+
+    def start_from(self, source) -> None:
+        """Begin from ``source``'s population (:mod:`~ggp_agents.training.init_from`), before :meth:`start`."""
+        check_source(source, self.cfg.algorithm, self.adapter.signature(), self.env_id)
+        where = f"init_from={str(source.run_dir)!r}"
+        try:
+            self.strategy.start_from(source.strategy)
+        except ValueError as e:
+            raise ValueError(f"{where}: {e}") from None
+        except (KeyError, TypeError, IndexError, AttributeError) as e:
+            raise ValueError(f"{where}: its checkpoint's field 'strategy' is not a {self.cfg.algorithm} state this ggp reads: {e!r}") from None
+        self.init_from = source.record()
 
     def snapshot(self) -> None:
         """Remember the state after a complete generation (what a checkpoint writes)."""
@@ -434,6 +449,7 @@ def train(
     progress: bool = False,
     selfplay=None,
     heldout_env_kwargs: dict | None = None,
+    init_from: str | os.PathLike | None = None,
     **settings,
 ) -> TrainResult:
     """Evolve a player for ``env_id`` (any registered Gymnasium id, or ``"module:Id"``).
@@ -449,7 +465,10 @@ def train(
     .toml/.json path): match length, opponents, hall of fame. ``heldout_env_kwargs``: env arguments
     overriding ``env_kwargs`` for the champion's held-out episodes, e.g. levels it never trained on
     (None: the env's unseen levels where it names them, as ``ggp/PlatformerGen-v0`` with
-    ``num_levels`` does, else the training env; see :mod:`~ggp_agents.training.levels`).
+    ``num_levels`` does, else the training env; see :mod:`~ggp_agents.training.levels`). ``init_from``: the
+    directory of another run whose population (at its newest checkpoint) this run starts from, on this
+    env and with its own seed: a staged curriculum (:mod:`~ggp_agents.training.init_from`); the
+    algorithm config is then the source's unless ``config`` is given.
     """
     unknown = sorted(set(settings) - {f.name for f in dataclasses.fields(TrainConfig)} - {"algorithm"})
     if unknown:
@@ -457,6 +476,12 @@ def train(
         raise TypeError(f"train() got unknown setting(s) {', '.join(unknown)}; known: {known}")
     cfg = TrainConfig.from_dict({**settings, "algorithm": algorithm})
     check_workers_backend(cfg.backend, cfg.workers)
+    source = None
+    if init_from is not None:
+        source = read_source(init_from)
+        check_source(source, cfg.algorithm)
+        if config is None:
+            config = source.algorithm_config
     algo_cfg = algorithm_config(cfg.algorithm, config, pop_size)
     env_kwargs = _as_written(dict(env_kwargs or {}))
     if heldout_env_kwargs is not None:
@@ -467,6 +492,8 @@ def train(
     refuse_existing(run_dir)
     run = _Run(RunFiles(run_dir, uuid.uuid4().hex), env_id, env_kwargs, cfg, algo_cfg, progress, _selfplay_config(selfplay),
                heldout_env_kwargs)
+    if source is not None:
+        run.start_from(source)
     with RunLock(run_dir):
         refuse_existing(run_dir)  # again, under the lock: another train may have started it meanwhile
         run.start()  # config.json and the generation-0 checkpoint, or neither
@@ -517,6 +544,7 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> T
         run = _Run(files, meta["env_id"], meta["env_kwargs"], cfg, algo_cfg, progress, selfplay_cfg,
                    meta.get("heldout_env_kwargs") or {})  # none recorded: a run from before level sets, held out on its training env
         check_same_levels(meta.get("levels"), run.level_record, where)
+        run.init_from = meta.get("init_from")  # kept in config.json when a resume rewrites it
         if "fitness_threshold" not in overrides:
             run.threshold = meta.get("fitness_threshold", run.threshold)
         run.restore(checkpoint)
