@@ -217,6 +217,12 @@ def _retries_row(run: Run) -> list[tuple[str, str]]:
     return [("Retries", f"{number(training + heldout)} ({where}: evaluations that raised and were played again on a fresh env)")]
 
 
+def _started_from(source: dict) -> str:
+    """The run a run started from (``config.json``'s ``init_from``), in words."""
+    env = source.get("env_id", "?") + (f" {json.dumps(source['env_kwargs'], sort_keys=True)}" if source.get("env_kwargs") else "")
+    return f"the population of {source.get('run_dir', '?')} at generation {source.get('generation', '?')} (trained on {env})"
+
+
 def summary_rows(run: Run, held: dict | None) -> list[tuple[str, str]]:
     """The summary table as (label, value) pairs."""
     train, last = run.config["train"], run.log[-1]
@@ -234,6 +240,7 @@ def summary_rows(run: Run, held: dict | None) -> list[tuple[str, str]]:
         ("Env arguments", json.dumps(run.config["env_kwargs"], sort_keys=True) if run.config["env_kwargs"] else "(defaults)"),
         *([("Held-out env arguments", json.dumps(run.config["heldout_env_kwargs"], sort_keys=True) + " (overriding them for the held-out episodes)")]
           if run.config.get("heldout_env_kwargs") else []),
+        *([("Started from", _started_from(run.config["init_from"]))] if run.config.get("init_from") else []),
         ("Algorithm", run.algorithm.upper()),
         ("Population", number(run.config["algorithm_config"].get("pop_size"))),
         ("Episodes per candidate", number(train.get("episodes"))),

@@ -12,7 +12,8 @@ The new run is a run of its own: generation 0, a log, checkpoints and a champion
 generation, env id and arguments; the identity is part of the new run's config hash). The source
 run is only read, never changed: an unreadable newest checkpoint there is passed over with a
 warning, not set aside. A resume of the new run continues from the new run's own checkpoints and
-does not need the source any more.
+does not need the source any more. Only the algorithm's state carries over: a self-play run's hall
+of fame (the backend's state) starts empty.
 """
 
 from __future__ import annotations

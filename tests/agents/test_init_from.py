@@ -12,6 +12,7 @@ import pytest
 from ggp_agents import resume, train
 from ggp_agents.cne import CNE, CNEConfig
 from ggp_agents.neat import NEAT, NEATConfig
+from ggp_agents.reports.report import load_run, summary_rows
 from ggp_agents.training.files import RunFileWarning
 
 TIMING = ("evals_per_s", "steps_per_s", "seconds", "elapsed")
@@ -61,6 +62,9 @@ def test_a_run_from_another_runs_population_starts_with_it_and_forgets_its_fitne
     assert config(run_dir)["algorithm_config"] == config(source)["algorithm_config"]  # the source's config by default
     assert config(run_dir)["env_kwargs"] == {"max_episode_steps": 80}  # the new run's own env
     assert "init_from" not in config(source)
+    rows = dict(summary_rows(load_run(run_dir), None))  # the report says where the run started
+    assert rows["Started from"] == f"the population of {source.resolve()} at generation 3 (trained on CartPole-v1 {{\"max_episode_steps\": 60}})"
+    assert "Started from" not in dict(summary_rows(load_run(source), None))
 
 
 def test_the_same_source_and_seed_give_the_same_run_another_seed_another(source, tmp_path):
