@@ -63,6 +63,7 @@ FLAG_REWARD = 50.0
 ACTIONS = ((0, 0, 0), (1, 0, 0), (1, 0, 1), (1, 1, 0), (1, 1, 1), (0, 0, 1), (-1, 0, 0))
 
 ASLEEP, WALKING, SQUASHED, GONE = 0, 1, 2, 3  # enemy states
+STARTS = ("level", "random")  # where an episode starts: the S tile, or a standing spot drawn each reset
 
 _N_ACTIONS = len(ACTIONS)
 
@@ -140,7 +141,13 @@ class PlatformerEnv(GameEnv):
 
     The player stands still on the ``S`` tile, shifted by a uniform -2..+2 pixels; each enemy
     starts asleep with a random direction and a speed of 30 px/s +- 10 %, all drawn from
-    ``self.np_random``. Coins and ``?`` blocks are restored.
+    ``self.np_random``. Coins and ``?`` blocks are restored. With ``start="random"`` the player
+    then stands on a spot drawn uniformly from the level's
+    :attr:`~ggp_envs.platformer.level.Level.standing_spots` (every tile from the ``S`` column to
+    3 columns before the flag with a floor below, head room above, no spikes and no enemy within
+    2 columns; shifted by the same -2..+2 pixels): the progress reward and ``score`` count from
+    ``S`` (a new best x earns ``100 * dx / (flag x - S x)``, from the spot on), so a run from a
+    later spot earns what is left of the level.
 
     ## Episode End
 
@@ -165,6 +172,10 @@ class PlatformerEnv(GameEnv):
       ``level=lv.to_text()``.
     - ``render_mode``: ``None``, ``"human"`` or ``"rgb_array"`` (320x240 frames, a camera
       following the player, HUD with coins, time and level).
+    - ``start`` (default ``"level"``): where an episode starts: ``"level"`` on ``S``;
+      ``"random"`` on a standing spot drawn each reset (Starting State), so training meets every
+      part of a level, not only the parts a policy already gets to (judge on ``"level"``: a
+      held-out ``start="level"``). Anything else is a ValueError naming both.
 
     ## Levels
 
@@ -199,8 +210,8 @@ class PlatformerEnv(GameEnv):
 
     ## Version History
 
-    - v0: first version (lists of levels were added later without a new version: every
-      argument v0 took before plays as it did).
+    - v0: first version (lists of levels and ``start`` were added later without a new version:
+      every argument v0 took before plays as it did).
 
     ## Example
 
@@ -230,7 +241,11 @@ class PlatformerEnv(GameEnv):
             (5, jump), (5, jump, run), (6, ["LEFT"]), (6, ["LEFT"], jump), (6, ["LEFT"], run), (6, ["LEFT"], run, jump),
         )
 
-    def __init__(self, level: int | str | os.PathLike | Level | list = 1, render_mode: str | None = None):
+    def __init__(self, level: int | str | os.PathLike | Level | list = 1, render_mode: str | None = None, start: str = "level"):
+        if start not in STARTS:
+            raise ValueError(f"invalid start={start!r}: expected one of {', '.join(map(repr, STARTS))} (the S tile, or a standing "
+                             "spot drawn each reset)")
+        self.start = start
         super().__init__(render_mode)
         self.action_space = spaces.Discrete(len(ACTIONS))
         low = np.array(self.layout.low, dtype=np.float32)
@@ -312,6 +327,12 @@ class PlatformerEnv(GameEnv):
             else:
                 direction, speed = -1, ENEMY_SPEED
             self.enemies.append([c * TILE + TILE / 2, (r + 1) * TILE - ENEMY_HH, direction, speed, ASLEEP, 0])
+        if self.start == "random" and rng is not None:  # drawn last: the draws before are the S start's
+            spots = lv.standing_spots
+            row, col = spots[int(rng.integers(len(spots)))]
+            self._x, self._y = col * TILE + TILE / 2 + jitter, (row + 1) * TILE - PLAYER_HH
+            self.player_body.position = (self._x, self._y)
+            self._best_x = self._x  # progress is counted from here, its scale still the whole level's
         self._asleep_from = 0  # enemies[i] with i >= this are asleep (they are sorted by x)
         self._walking = []  # the walking enemies (the lists in self.enemies), in their order there
         self.steps = 0

@@ -88,6 +88,8 @@ class PlatformerGenEnv(PlatformerEnv):
       :class:`~ggp_envs.platformer.generator.Difficulty`, or a dict of its fields (JSON data, so
       a champion file can record it), e.g. ``{{"pit_width": [2, 4]}}``.
     - ``render_mode``: ``None``, ``"human"`` or ``"rgb_array"``, as ``ggp/Platformer-v0``.
+    - ``start`` (default ``"level"``): ``"level"`` starts on ``S``, ``"random"`` on a standing spot
+      drawn each reset, as ``ggp/Platformer-v0``.
 
     Out-of-range values are a ValueError naming the valid range.
 
@@ -115,12 +117,12 @@ class PlatformerGenEnv(PlatformerEnv):
     proof_env: type | None = None  # whose rules prove a level completable (None: v0's PlatformerEnv)
 
     def __init__(self, num_levels: int = 0, start_level: int = 0, difficulty: str | dict | Difficulty = "easy",
-                 render_mode: str | None = None):
+                 render_mode: str | None = None, start: str = "level"):
         self.num_levels = check_range("num_levels", num_levels, 0, MAX_LEVEL_INDEX, integer=True)
         self.start_level = check_range("start_level", start_level, 0, MAX_LEVEL_INDEX, integer=True)
         self.difficulty = resolve_difficulty(difficulty)
         self.level_index = self.start_level
-        super().__init__(level=generate(self.level_index, self.difficulty, self.proof_env), render_mode=render_mode)
+        super().__init__(level=generate(self.level_index, self.difficulty, self.proof_env), render_mode=render_mode, start=start)
 
     def _level_of(self, rng) -> int:
         """An episode's level index, drawn from ``rng`` (the env's ``np_random`` just after seeding)."""

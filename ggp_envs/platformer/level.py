@@ -80,6 +80,26 @@ class Level:
             return False
         return self.grid[row][col] in SOLID
 
+    @functools.cached_property
+    def standing_spots(self) -> tuple[tuple[int, int], ...]:
+        """Where an episode with ``start="random"`` may begin: ``(row, col)`` of every tile a player can
+        stand in, from the start's column to 3 columns before the flag's, in column then row order:
+        not solid, no spikes, a solid tile below it and none above (head room), and no enemy within
+        2 columns (a walker is never met at once). The start tile is one of them."""
+        grid, (_, first), (_, flag) = self.grid, self.start, self.flag
+        near_enemy = {c + d for _, c in self.enemies for d in range(-2, 3)}
+        spots = []
+        for col in range(first, flag - 2):
+            if col in near_enemy and col != first:
+                continue
+            for row in range(1, ROWS - 1):
+                here = grid[row][col]
+                if here not in SOLID and here != "^" and grid[row + 1][col] in SOLID and grid[row - 1][col] not in SOLID:
+                    spots.append((row, col))
+        if self.start not in spots:
+            spots.insert(0, self.start)
+        return tuple(spots)
+
     def to_text(self) -> str:
         """The level as a level text: ``parse_level(level.to_text(), level.number)`` gives it back
         (with ``source`` "level text"). A string, so it is what a JSON file records of a level."""
