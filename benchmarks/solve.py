@@ -43,6 +43,9 @@ Not in the default list (issue 13's targets: ``--envs 'ggp/Platformer-v1[level=1
 - ``ggp/Platformer-v0[level=N]`` and ``ggp/Platformer-v1[level=N]`` for N = 1, 2, 3: trained
   on level N alone (``env_kwargs={"level": N}``), the flag in at least 90 % (18 of 20) of the
   held-out episodes, budget 15 min.
+- ``ggp/Platformer-v1[level=N,start=random]``: the same bar, trained with random starts
+  (``env_kwargs={"level": N, "start": "random"}``: each episode from a standing spot drawn from
+  its seed), the held-out episodes played from the ``S`` tile (``{"level": N}``).
 
 A bar that is not met reports the best metric any check reached and the time spent.
 
@@ -96,6 +99,7 @@ class Bar:
     threshold: float
     show: Callable[[float], str]  # a metric value, for the table
     env_kwargs: dict | None = None  # the env's arguments (train's env_kwargs)
+    check_kwargs: dict | None = None  # the env's arguments for the held-out checks (None: env_kwargs)
 
     @property
     def env_id(self) -> str:
@@ -137,6 +141,13 @@ LEVEL_BARS = {  # issue 13: each shipped level learned alone, the flag in 90 % o
                   _flags, 18, lambda m: f"flag in {m:.0f}/{HELDOUT}", {"level": level})]
 }
 BARS.update(LEVEL_BARS)
+RANDOM_START_BARS = {  # the same bars, trained with random starts (start="random"), checked from the S tile
+    b.name: b
+    for level in (1, 2, 3)
+    for b in [Bar(f"ggp/Platformer-v1[level={level},start=random]", f"flag of level {level} (from S) in >= 90 % of episodes", 900.0, 5,
+                  _flags, 18, lambda m: f"flag in {m:.0f}/{HELDOUT}", {"level": level, "start": "random"}, {"level": level})]
+}
+BARS.update(RANDOM_START_BARS)
 
 
 @dataclass
@@ -157,10 +168,11 @@ class Outcome:
         return f"not met: best {bar.show(self.best_metric)} after {self.seconds:.0f} s (gen {self.generations})"
 
 
-def play_heldout(run_dir: Path, seed: int) -> tuple[list[float], list[dict]]:
-    """The champion's return and final info on each of the run's held-out seeds."""
+def play_heldout(run_dir: Path, seed: int, env_kwargs: dict | None = None) -> tuple[list[float], list[dict]]:
+    """The champion's return and final info on each of the run's held-out seeds (on the env it trained on,
+    or with ``env_kwargs`` instead)."""
     champion = load_champion(run_dir)
-    env, adapter = champion.make_env()
+    env, adapter = champion.make_env(env_kwargs=env_kwargs)
     returns, infos = [], []
     try:
         for s in heldout_seeds(seed, HELDOUT):
@@ -210,7 +222,7 @@ def solve(bar: Bar, seed: int, run_dir: Path, budget: float, min_chunk_seconds: 
         if network == last_network:  # same champion, same seeds: same result
             metric = last_metric
         else:
-            metric = bar.metric(*play_heldout(run_dir, seed))
+            metric = bar.metric(*play_heldout(run_dir, seed, bar.check_kwargs))
             checks += 1
         last_network, last_metric = network, metric
         check = time.perf_counter() - t
@@ -246,7 +258,7 @@ def machine_note() -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--envs", nargs="+", default=DEFAULT, metavar="ENV_ID",
-                        help=f"envs to run (default: all of {', '.join(DEFAULT)}; also {', '.join(LEVEL_BARS)})")
+                        help=f"envs to run (default: all of {', '.join(DEFAULT)}; also {', '.join([*LEVEL_BARS, *RANDOM_START_BARS])})")
     parser.add_argument("--seeds", type=int, default=3, help="seeds 0 .. N-1 per env (default 3); the row is their median")
     parser.add_argument("--first-seed", type=int, default=0, help="start the seeds here: --first-seed K --seeds N runs K .. K+N-1 (default 0)")
     parser.add_argument("--budget-scale", type=float, default=1.0, help="multiply every time budget (e.g. 0.1 for a quick check)")
