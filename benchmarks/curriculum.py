@@ -1,7 +1,8 @@
-"""A staged curriculum on the platformer: a practice level first, then the whole level from that population.
+"""A staged curriculum on the platformer: practice first, then the whole level from that population.
 
     python benchmarks/curriculum.py                          # levels 2 and 3 of ggp/Platformer-v1, seed 0
     python benchmarks/curriculum.py --levels 3 --seeds 3 --practice-seconds 300
+    python benchmarks/curriculum.py --practice random --practice-seconds 450   # random starts, then from S
 
 Levels 2 and 3 each hold a pit with one-tile pillars in it, the stepping stones, where the default
 NEAT config stalls when it trains on the level alone (benchmarks/RESULTS.md, benchmarks/stepping_stones.py).
@@ -13,7 +14,9 @@ Per level N and seed, with the default configuration throughout (only the stop s
 
 1. **practice**: ``train("ggp/Platformer-v1", "neat", seed=s, env_kwargs={"level": "stonesN.txt"})``
    until the env's reward threshold is confirmed on fresh seeds (the trainer's own stop: the
-   champion reaches the flag there) or ``--practice-seconds`` of training;
+   champion reaches the flag there) or ``--practice-seconds`` of training; with ``--practice random``,
+   level N itself with random starts instead (``{"level": N, "start": "random"}``: each episode from a
+   standing spot drawn from its seed, so every part of the level is trained from the first generation);
 2. **the level**: a new run on level N alone from the practice run's population
    (``init_from``, :mod:`ggp_agents.training.init_from`), checked as ``benchmarks/solve.py`` checks its
    per-level bars (the champion on the run's 20 held-out seeds after each chunk; the bar is the flag
@@ -46,10 +49,18 @@ LEVELS = Path(__file__).resolve().parent / "levels"
 ENV_ID = "ggp/Platformer-v1"
 
 
-def practice(level: int, seed: int, run_dir: Path, seconds: float) -> tuple[float, int, str]:
-    """Stage 1 on level ``level``'s practice level: wall seconds, generations and why it stopped."""
+PRACTICE = ("stones", "random")
+
+
+def practice_kwargs(kind: str, level: int) -> dict:
+    """The env arguments of the practice stage: level ``level``'s stepping stones alone, or the level from random starts."""
+    return {"level": str(LEVELS / f"stones{level}.txt")} if kind == "stones" else {"level": level, "start": "random"}
+
+
+def practice(kind: str, level: int, seed: int, run_dir: Path, seconds: float) -> tuple[float, int, str]:
+    """Stage 1 for level ``level``: wall seconds, generations and why it stopped."""
     start = time.perf_counter()
-    result = train(ENV_ID, "neat", seed=seed, env_kwargs={"level": str(LEVELS / f"stones{level}.txt")}, time_limit=seconds,
+    result = train(ENV_ID, "neat", seed=seed, env_kwargs=practice_kwargs(kind, level), time_limit=seconds,
                    generations=None, heldout_episodes=0, out=run_dir, progress=False)
     return time.perf_counter() - start, result.generations, result.stopped_by
 
@@ -62,6 +73,8 @@ def main(argv=None) -> int:
     parser.add_argument("--budget", type=float, default=900.0, help="seconds for both stages together (default 900)")
     parser.add_argument("--practice-seconds", type=float, default=300.0, help="training seconds of the practice stage at most (default 300)")
     parser.add_argument("--out", type=Path, default=None, help="directory for the run directories (default: a new temporary one)")
+    parser.add_argument("--practice", choices=PRACTICE, default="stones",
+                        help="the practice stage: the level's stepping stones alone (stonesN.txt), or the level from random starts (default: stones)")
     args = parser.parse_args(argv)
     if args.seeds < 1 or args.first_seed < 0:
         parser.error("--seeds must be at least 1 and --first-seed at least 0")
@@ -77,8 +90,8 @@ def main(argv=None) -> int:
     for level in args.levels:
         bar = BARS[f"{ENV_ID}[level={level}]"]
         for seed in range(args.first_seed, args.first_seed + args.seeds):
-            first = out / f"stones{level}-seed{seed}"
-            seconds, generations, stopped_by = practice(level, seed, first, args.practice_seconds)
+            first = out / f"{args.practice}{level}-seed{seed}"
+            seconds, generations, stopped_by = practice(args.practice, level, seed, first, args.practice_seconds)
             outcome = solve(bar, seed, out / f"level{level}-seed{seed}", args.budget - seconds, init_from=first)
             outcome.seconds += seconds
             met = outcome.met and outcome.seconds <= args.budget
