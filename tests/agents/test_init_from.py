@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -44,10 +45,10 @@ def source(tmp_path_factory) -> Path:
 
 
 def test_a_run_from_another_runs_population_starts_with_it_and_forgets_its_fitness(source, tmp_path):
-    FAST_WITHOUT_POP = {k: v for k, v in FAST.items() if k != "pop_size"}
+    settings = {k: v for k, v in FAST.items() if k != "pop_size"}  # the source's population size, by default
     run_dir = tmp_path / "next"
     result = train("CartPole-v1", "neat", seed=1, generations=2, out=run_dir, init_from=source,
-                   **{**FAST_WITHOUT_POP, "env_kwargs": {"max_episode_steps": 80}})
+                   **{**settings, "env_kwargs": {"max_episode_steps": 80}})
     assert result.generations == 2
     src, start = checkpoint(source)["strategy"], checkpoint(run_dir, 0)["strategy"]
     assert start["algorithm_state"]["population"] == src["algorithm_state"]["population"]
@@ -127,7 +128,7 @@ def test_a_source_that_cannot_start_the_run_is_refused_before_anything_is_writte
 
 def test_the_source_run_is_read_not_changed(source, tmp_path):
     copy = tmp_path / "copy"
-    subprocess.run(["cp", "-r", str(source), str(copy)], check=True)
+    shutil.copytree(source, copy)
     bad = copy / "checkpoints" / "checkpoint-000009.json"
     bad.write_text("{ not json", encoding="utf-8")
     before = sorted(p.name for p in (copy / "checkpoints").iterdir())
