@@ -14,7 +14,8 @@ Per level N and seed, with the default configuration throughout (only the stop s
 
 1. **practice**: ``train("ggp/Platformer-v1", "neat", seed=s, env_kwargs={"level": "stonesN.txt"})``
    until the env's reward threshold is confirmed on fresh seeds (the trainer's own stop: the
-   champion reaches the flag there) or ``--practice-seconds`` of training; with ``--practice random``,
+   champion reaches the flag there) or ``--practice-seconds`` of training (``--full-practice``: all of
+   them, the threshold ignored); with ``--practice random``,
    level N itself with random starts instead (``{"level": N, "start": "random"}``: each episode from a
    standing spot drawn from its seed, so every part of the level is trained from the first generation);
 2. **the level**: a new run on level N alone from the practice run's population
@@ -57,11 +58,13 @@ def practice_kwargs(kind: str, level: int) -> dict:
     return {"level": str(LEVELS / f"stones{level}.txt")} if kind == "stones" else {"level": level, "start": "random"}
 
 
-def practice(kind: str, level: int, seed: int, run_dir: Path, seconds: float) -> tuple[float, int, str]:
-    """Stage 1 for level ``level``: wall seconds, generations and why it stopped."""
+def practice(kind: str, level: int, seed: int, run_dir: Path, seconds: float, full: bool = False) -> tuple[float, int, str]:
+    """Stage 1 for level ``level``: wall seconds, generations and why it stopped (``full``: the whole
+    ``seconds``, not stopping at the env's threshold)."""
     start = time.perf_counter()
+    stop = {"fitness_threshold": float("inf")} if full else {}
     result = train(ENV_ID, "neat", seed=seed, env_kwargs=practice_kwargs(kind, level), time_limit=seconds,
-                   generations=None, heldout_episodes=0, out=run_dir, progress=False)
+                   generations=None, heldout_episodes=0, out=run_dir, progress=False, **stop)
     return time.perf_counter() - start, result.generations, result.stopped_by
 
 
@@ -75,6 +78,8 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="directory for the run directories (default: a new temporary one)")
     parser.add_argument("--practice", choices=PRACTICE, default="stones",
                         help="the practice stage: the level's stepping stones alone (stonesN.txt), or the level from random starts (default: stones)")
+    parser.add_argument("--full-practice", action="store_true",
+                        help="practise for the whole --practice-seconds, not stopping once the threshold is confirmed there")
     args = parser.parse_args(argv)
     if args.seeds < 1 or args.first_seed < 0:
         parser.error("--seeds must be at least 1 and --first-seed at least 0")
@@ -91,7 +96,7 @@ def main(argv=None) -> int:
         bar = BARS[f"{ENV_ID}[level={level}]"]
         for seed in range(args.first_seed, args.first_seed + args.seeds):
             first = out / f"{args.practice}{level}-seed{seed}"
-            seconds, generations, stopped_by = practice(args.practice, level, seed, first, args.practice_seconds)
+            seconds, generations, stopped_by = practice(args.practice, level, seed, first, args.practice_seconds, args.full_practice)
             outcome = solve(bar, seed, out / f"level{level}-seed{seed}", args.budget - seconds, init_from=first)
             outcome.seconds += seconds
             met = outcome.met and outcome.seconds <= args.budget
