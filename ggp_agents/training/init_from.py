@@ -24,7 +24,7 @@ from pathlib import Path
 
 from ggp_agents.training.files import RunFiles
 
-__all__ = ["Source", "check_source", "read_source"]
+__all__ = ["Source", "check_algorithm", "check_spaces", "read_source"]
 
 
 @dataclass(frozen=True)
@@ -70,16 +70,19 @@ def read_source(path: str | os.PathLike) -> Source:
                   algorithm_config=meta["algorithm_config"], spaces=meta.get("spaces"), strategy=checkpoint["strategy"])
 
 
-def check_source(source: Source, algorithm: str, spaces: dict | None = None, env_id: str = "") -> None:
-    """A ValueError unless a run of ``algorithm`` can start from ``source``'s population, and (given
-    ``spaces``, the agent spaces of the new run's env ``env_id``) unless its networks fit that env."""
-    where = f"init_from={str(source.run_dir)!r}"
+def check_algorithm(source: Source, algorithm: str) -> None:
+    """A ValueError unless a run of ``algorithm`` can start from ``source``'s population."""
     if source.algorithm != algorithm:
-        raise ValueError(f"{where} is a {source.algorithm} run; a {algorithm} run cannot start from its population: "
-                         f"train with algorithm={source.algorithm!r} (--algo {source.algorithm})")
-    if spaces is not None and source.spaces is not None and source.spaces != spaces:
-        raise ValueError(f"{where} trained on {source.env_id}, whose spaces ({_brief(source.spaces)}) differ from {env_id}'s "
-                         f"({_brief(spaces)}): its networks do not fit this env (the spaces' shapes, sizes and bounds must match)")
+        raise ValueError(f"init_from={str(source.run_dir)!r} is a {source.algorithm} run; a {algorithm} run cannot start from its "
+                         f"population: train with algorithm={source.algorithm!r} (--algo {source.algorithm})")
+
+
+def check_spaces(source: Source, spaces: dict, env_id: str) -> None:
+    """A ValueError unless ``source``'s networks fit ``env_id``, whose agent spaces are ``spaces``."""
+    if source.spaces is not None and source.spaces != spaces:
+        raise ValueError(f"init_from={str(source.run_dir)!r} trained on {source.env_id}, whose spaces ({_brief(source.spaces)}) "
+                         f"differ from {env_id}'s ({_brief(spaces)}): its networks do not fit this env (the spaces' shapes, sizes "
+                         "and bounds must match)")
 
 
 def _brief(signature: dict) -> str:

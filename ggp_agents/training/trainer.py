@@ -66,7 +66,7 @@ from ggp_agents.training.champion_policy import ChampionPolicy, top_candidates
 from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config
 from ggp_agents.training.files import RunFiles
 from ggp_agents.training.heldout import play_heldout
-from ggp_agents.training.init_from import check_source, read_source
+from ggp_agents.training.init_from import check_algorithm, check_spaces, read_source
 from ggp_agents.training.levels import RunLevels
 from ggp_agents.training.lock import RunLock
 from ggp_agents.training.progress import progress_bar
@@ -149,7 +149,7 @@ class _Run:
 
     def start_from(self, source) -> None:
         """Begin from ``source``'s population (:mod:`~ggp_agents.training.init_from`), before :meth:`start`."""
-        check_source(source, self.cfg.algorithm, self.adapter.signature(), self.env_id)
+        check_spaces(source, self.adapter.signature(), self.env_id)  # (train checked the algorithm)
         where = f"init_from={str(source.run_dir)!r}"
         try:
             self.strategy.start_from(source.strategy)
@@ -479,7 +479,7 @@ def train(
     source = None
     if init_from is not None:
         source = read_source(init_from)
-        check_source(source, cfg.algorithm)
+        check_algorithm(source, cfg.algorithm)
         if config is None:
             config = source.algorithm_config
     algo_cfg = algorithm_config(cfg.algorithm, config, pop_size)
