@@ -70,6 +70,7 @@ from ggp_agents.envs import exact_vector_class, make_vector_env, plain_time_limi
 from ggp_agents.evaluation.core import EnvTask, EvalResult, EvaluationError, FitnessKeyError, check_time, episode_fitness, missing_fitness_key
 from ggp_agents.evaluation.rollout import Episodes, activate_rows, argmax0, argmax_list, lockstep
 from ggp_agents.network import Network, NetworkRows, stack
+from ggp_agents.network.wire import Packed
 from ggp_envs import compiled
 
 __all__ = ["BatchedBackend", "GUESS_TAIL", "PER_ROW", "SLOTS", "TAIL", "WIDTH"]
@@ -160,8 +161,11 @@ class BatchedBackend:
             pass
 
     # ------------------------------------------------------------------ contract
-    def evaluate(self, networks: list[Network], seeds: list[int]) -> EvalResult:
-        networks, seeds = list(networks), [int(s) for s in seeds]
+    def evaluate(self, networks: list[Network] | Packed, seeds: list[int]) -> EvalResult:
+        """Each network's fitness over ``seeds`` (``networks``: a list, or a chunk :func:`~ggp_agents.network.wire.pack`
+        made, as a process or Ray worker receives it)."""
+        networks = networks if isinstance(networks, Packed) else list(networks)
+        seeds = [int(s) for s in seeds]
         if not networks:
             return EvalResult(np.empty(0), 0)
         if not seeds:
@@ -201,7 +205,7 @@ class BatchedBackend:
         self.close()
 
     # ------------------------------------------------------------------- phases
-    def _evaluate(self, networks: list[Network], seeds: list[int]) -> EvalResult:
+    def _evaluate(self, networks: list[Network] | Packed, seeds: list[int]) -> EvalResult:
         gen = Episodes(networks, seeds)
         batch = stack(networks)
         a = self.adapter

@@ -24,6 +24,7 @@ import numpy as np
 from ggp_agents.evaluation.core import EnvTask, EvalResult, EvaluationError, time_left
 from ggp_agents.evaluation.parallel import Evaluator, check_timeout, check_workers, chunks, chunks_per_worker, raise_reply
 from ggp_agents.network import Network
+from ggp_agents.network.wire import pack
 
 __all__ = ["RAY_MISSING", "RayBackend"]
 
@@ -135,7 +136,7 @@ class RayBackend:
                     actor = self._actors[i]
                     deadline = math.inf if self.timeout is None else max(last[i], time.monotonic()) + self.timeout
                     last[i] = deadline
-                    ref = actor.evaluate.remote(indices, [networks[c] for c in indices], seeds)
+                    ref = actor.evaluate.remote(indices, pack([networks[c] for c in indices]), seeds)
                     in_flight[ref] = (i, actor, job, deadline)
                     load[i] += self.IN_FLIGHT if retry else 1
             left = None if self.timeout is None else max(0.0, min(d for *_, d in in_flight.values()) - time.monotonic())

@@ -72,6 +72,7 @@ from ggp_agents.evaluation.batched import BatchedBackend
 from ggp_agents.evaluation.core import EnvTask, EvalResult, EvaluationError, FitnessKeyError, time_left
 from ggp_agents.evaluation.serial import SerialBackend
 from ggp_agents.network import Network
+from ggp_agents.network.wire import Packed, pack, unpack
 
 __all__ = ["Evaluator", "ProcessBackend", "check_timeout", "check_workers", "chunks", "chunks_per_worker", "raise_reply"]
 
@@ -164,8 +165,9 @@ class Evaluator:
         except Exception:  # the per-candidate loop works for every env
             self.batched = None
 
-    def evaluate(self, indices, networks: list[Network], seeds: list[int]) -> tuple:
-        """Evaluate ``networks``, candidates ``indices`` of the generation (named in errors)."""
+    def evaluate(self, indices, networks: list[Network] | Packed, seeds: list[int]) -> tuple:
+        """Evaluate ``networks`` (a list, or a chunk :func:`~ggp_agents.network.wire.pack` made), candidates
+        ``indices`` of the generation (named in errors)."""
         task = self.task
         if self.serial is None:
             try:
@@ -184,7 +186,7 @@ class Evaluator:
                 batched_failed = True
         fitnesses, steps, before = [], 0, self.serial.retries
         try:
-            for index, net in zip(indices, networks):
+            for index, net in zip(indices, unpack(networks)):
                 result = self.serial.evaluate([net], seeds, start=index)
                 fitnesses += result.fitnesses.tolist()
                 steps += result.steps
@@ -392,7 +394,7 @@ class ProcessBackend:
         w.job = job
         w.deadline = math.inf if self.timeout is None else time.monotonic() + self.timeout
         try:
-            w.conn.send((indices, [networks[c] for c in indices], seeds))
+            w.conn.send((indices, pack([networks[c] for c in indices]), seeds))
         except OSError:  # it died before taking the job
             self._lost(i, pending)
         return self._workers[i]

@@ -34,6 +34,7 @@ import numpy as np
 
 from ggp_agents.evaluation.core import EvalResult, check_time
 from ggp_agents.network import ACTIVATIONS, Network
+from ggp_agents.network.wire import Packed, unpack
 from ggp_envs import compiled
 
 __all__ = ["Episodes", "activate_rows", "argmax0", "argmax_list", "lockstep"]
@@ -189,14 +190,21 @@ class Episodes:
     ``fitness[r]`` is set when row ``r``'s episode ends; ``steps`` counts the env steps taken.
     """
 
-    def __init__(self, networks: list[Network], seeds: list[int]):
-        self.networks, self.seeds = networks, seeds
+    def __init__(self, networks: list[Network] | Packed, seeds: list[int]):
+        self._networks, self.seeds = networks, seeds
         self.P, self.K = len(networks), len(seeds)
         self.N = self.P * self.K
         self.network_of = np.repeat(np.arange(self.P), self.K)
         self.seed_of = [seeds[k] for k in np.tile(np.arange(self.K), self.P).tolist()]
         self.fitness = np.full(self.N, np.nan)
         self.steps = 0
+
+    @property
+    def networks(self) -> list[Network]:
+        """The networks, unpacked on first use where they came as a packed chunk (:mod:`ggp_agents.network.wire`)."""
+        if isinstance(self._networks, Packed):
+            self._networks = unpack(self._networks)
+        return self._networks
 
     def result(self) -> EvalResult:
         """Each network's fitness as ``evaluate_candidate`` gives it: ``math.fsum`` of its K

@@ -42,7 +42,8 @@ a batched evaluation reproduces a serial one (``ggp_agents.evaluation.batched``)
 """
 
 from ggp_agents.network.activations import ACTIVATIONS, check_activation
-from ggp_agents.network.batch import NetworkBatch, NetworkRows, stack
+from ggp_agents.network.batch import NetworkBatch, NetworkRows
 from ggp_agents.network.single import Network
+from ggp_agents.network.stacking import stack
 
 __all__ = ["ACTIVATIONS", "Network", "NetworkBatch", "NetworkRows", "check_activation", "stack"]

@@ -1,4 +1,4 @@
-"""Networks stacked for whole generations: :class:`NetworkBatch` and :func:`stack` (see the package docstring)."""
+"""Networks stacked for whole generations: :class:`NetworkBatch` (see the package docstring; :func:`~ggp_agents.network.stacking.stack` makes one)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from ggp_agents.network.activations import ACTIVATIONS, TANH_SIGMOIDS
 from ggp_agents.network.single import Network
 from ggp_envs import compiled
 
-__all__ = ["NetworkBatch", "NetworkRows", "stack"]
+__all__ = ["NetworkBatch", "NetworkRows"]
 
 
 class NetworkBatch:
@@ -73,6 +73,17 @@ class NetworkBatch:
                     self.recurrent[L][np.ix_(ps, index, range(size))] = np.stack([net.recurrent[l] for net in members])
         self.node_index = node_index if recurrent else None
         self._prepare()
+
+    @classmethod
+    def from_arrays(cls, n_inputs, n_outputs, hidden_activation, output_activation, sizes, weights, biases, recurrent, node_index) -> "NetworkBatch":
+        """A batch from arrays already in its layout (the attributes of the same names), unchecked: for
+        builders that place every value themselves (:func:`~ggp_agents.network.stacking.stack`, :meth:`select`)."""
+        out = object.__new__(cls)
+        out.n_inputs, out.n_outputs = n_inputs, n_outputs
+        out.hidden_activation, out.output_activation = hidden_activation, output_activation
+        out.sizes, out.weights, out.biases, out.recurrent, out.node_index = list(sizes), weights, biases, recurrent, node_index
+        out._prepare()
+        return out
 
     def _prepare(self) -> None:
         """Derived arrays: the number of networks, bias starts and the non-zero columns, feature-major."""
@@ -144,16 +155,12 @@ class NetworkBatch:
             raise ValueError(f"select takes a non-empty 1-D array of network indices, got shape {index.shape}")
         if index.min() < 0 or index.max() >= self.P:
             raise ValueError(f"select: network indices must be in 0..{self.P - 1}")
-        out = object.__new__(NetworkBatch)
-        out.n_inputs, out.n_outputs = self.n_inputs, self.n_outputs
-        out.hidden_activation, out.output_activation = self.hidden_activation, self.output_activation
-        out.sizes = list(self.sizes)
-        out.weights = [w[index] for w in self.weights]
-        out.biases = [b[index] for b in self.biases]
-        out.recurrent = None if self.recurrent is None else [r[index] for r in self.recurrent]
-        out.node_index = None if self.node_index is None else [self.node_index[i] for i in index.tolist()]
-        out._prepare()
-        return out
+        return NetworkBatch.from_arrays(
+            self.n_inputs, self.n_outputs, self.hidden_activation, self.output_activation, self.sizes,
+            [w[index] for w in self.weights], [b[index] for b in self.biases],
+            None if self.recurrent is None else [r[index] for r in self.recurrent],
+            None if self.node_index is None else [self.node_index[i] for i in index.tolist()],
+        )
 
     def initial_state(self, rows: int) -> np.ndarray | None:
         """The state of ``rows`` episodes at their start (every node 0.0), shape ``(n_nodes, rows)``
@@ -402,8 +409,3 @@ class NetworkRows:
         if batch._sums is not None:
             return batch._forward_compiled(v, batch._wt, batch._rwt, batch._bias0, state, self.index)
         return batch._forward(v, (self._weights, self._rweights, self._terms), state)
-
-
-def stack(networks: list[Network]) -> NetworkBatch:
-    """Pad ``networks`` into one :class:`NetworkBatch` (see its docstring)."""
-    return NetworkBatch(list(networks))
