@@ -3,6 +3,7 @@
     python benchmarks/curriculum.py                          # levels 2 and 3 of ggp/Platformer-v1, seed 0
     python benchmarks/curriculum.py --levels 3 --seeds 3 --practice-seconds 300
     python benchmarks/curriculum.py --practice random --practice-seconds 450   # random starts, then from S
+    python benchmarks/curriculum.py --practice level1                          # level 1, then level N
 
 Levels 2 and 3 each hold a pit with one-tile pillars in it, the stepping stones, where the default
 NEAT config stalls when it trains on the level alone (benchmarks/RESULTS.md, benchmarks/stepping_stones.py).
@@ -18,6 +19,7 @@ Per level N and seed, with the default configuration throughout (only the stop s
    them, the threshold ignored); with ``--practice random``,
    level N itself with random starts instead (``{"level": N, "start": "random"}``: each episode from a
    standing spot drawn from its seed, so every part of the level is trained from the first generation);
+   with ``--practice level1``, level 1 (whose walkers, pits and pipes come again in levels 2 and 3);
 2. **the level**: a new run on level N alone from the practice run's population
    (``init_from``, :mod:`ggp_agents.training.init_from`), checked as ``benchmarks/solve.py`` checks its
    per-level bars (the champion on the run's 20 held-out seeds after each chunk; the bar is the flag
@@ -50,11 +52,14 @@ LEVELS = Path(__file__).resolve().parent / "levels"
 ENV_ID = "ggp/Platformer-v1"
 
 
-PRACTICE = ("stones", "random")
+PRACTICE = ("stones", "random", "level1")
 
 
 def practice_kwargs(kind: str, level: int) -> dict:
-    """The env arguments of the practice stage: level ``level``'s stepping stones alone, or the level from random starts."""
+    """The env arguments of the practice stage: level ``level``'s stepping stones alone, the level from random
+    starts, or level 1 (the easiest hand-made level, learned in about 140 s)."""
+    if kind == "level1":
+        return {"level": 1}
     return {"level": str(LEVELS / f"stones{level}.txt")} if kind == "stones" else {"level": level, "start": "random"}
 
 
@@ -77,7 +82,8 @@ def main(argv=None) -> int:
     parser.add_argument("--practice-seconds", type=float, default=300.0, help="training seconds of the practice stage at most (default 300)")
     parser.add_argument("--out", type=Path, default=None, help="directory for the run directories (default: a new temporary one)")
     parser.add_argument("--practice", choices=PRACTICE, default="stones",
-                        help="the practice stage: the level's stepping stones alone (stonesN.txt), or the level from random starts (default: stones)")
+                        help="the practice stage: the level's stepping stones alone (stonesN.txt), the level from random starts, "
+                             "or level 1 (default: stones)")
     parser.add_argument("--full-practice", action="store_true",
                         help="practise for the whole --practice-seconds, not stopping once the threshold is confirmed there")
     args = parser.parse_args(argv)

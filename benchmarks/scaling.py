@@ -12,9 +12,13 @@ CartPole-v1 and 150 on Flappy Bird, whole runs to the threshold; 5 on the platfo
 episodes run thousands of steps at ~20,000 steps/s, so a whole run is hours); every
 generation's networks and seeds are kept. Each worker count then evaluates exactly those
 generations, one ``evaluate`` call per generation on a backend made for the replay (as a
-training run does: its workers start once; their start is not timed; one backend at a time,
-since each Ray actor holds a CPU), and the script checks every fitness and
-step count against the recording: identical at every worker count, or it says NO and exits 1.
+training run does: its workers start once; their start is not timed), and the script checks
+every fitness and step count against the recording: identical at every worker count, or it says
+NO and exits 1. With the process backend every configuration's backend is up at once (idle
+workers take no CPU) and each generation is evaluated by each configuration in turn, the order
+rotating: this machine has slow spells of several seconds (the same replay takes 1.0x to 1.7x
+its best time), which a replay-by-replay order would give to one configuration and not another.
+With Ray, one backend at a time (each actor holds a CPU), interleaved replay by replay.
 
 Per env and worker count: env steps per second (env steps over the seconds spent in
 ``evaluate``, network passes included, the networks' build from genomes not: it is the same in
@@ -111,27 +115,48 @@ def _cpu_seconds(pid: int) -> float | None:
         return None
 
 
-def replay(backend, rec: Recording) -> tuple[float, float | None, float | None, bool]:
-    """Over the recording: seconds spent in ``evaluate``, the workers' CPU seconds and the sum over
-    generations of the busiest worker's (None where unknown), and whether every fitness and step
-    count matched."""
-    seconds, same, steps, cpu, critical = 0.0, True, 0, 0.0, 0.0
-    for (networks, seeds), expected in zip(rec.generations, rec.fitnesses):
+class Tally:
+    """One configuration's figures over a replay: seconds spent in ``evaluate``, the workers' CPU seconds and the
+    sum over generations of the busiest worker's (None where unknown), and whether every fitness and step count matched."""
+
+    def __init__(self):
+        self.seconds, self.cpu, self.critical, self.same, self.steps = 0.0, 0.0, 0.0, True, 0
+
+    def evaluate(self, backend, networks, seeds, expected) -> None:
+        """Time one generation on ``backend`` and add it."""
         pids = [p.pid for p in getattr(backend, "processes", [])]
         before = [_cpu_seconds(p) for p in pids]
         t = time.perf_counter()
         result = backend.evaluate(networks, seeds)
-        seconds += time.perf_counter() - t
+        self.seconds += time.perf_counter() - t
         after = [_cpu_seconds(p) for p in pids]
-        if cpu is not None and pids and None not in before + after and pids == [p.pid for p in backend.processes]:
+        if self.cpu is not None and pids and None not in before + after and pids == [p.pid for p in backend.processes]:
             used = [a - b for a, b in zip(after, before)]
-            cpu += sum(used)
-            critical += max(used)
+            self.cpu += sum(used)
+            self.critical += max(used)
         else:  # not a process pool, no /proc, or a worker was replaced
-            cpu = critical = None
-        same &= result.fitnesses.tolist() == expected
-        steps += result.steps
-    return seconds, cpu, critical, same and steps == rec.steps
+            self.cpu = self.critical = None
+        self.same &= result.fitnesses.tolist() == expected
+        self.steps += result.steps
+
+
+def replay(backend, rec: Recording) -> Tally:
+    """The recording's generations on ``backend``, one after another."""
+    tally = Tally()
+    for (networks, seeds), expected in zip(rec.generations, rec.fitnesses):
+        tally.evaluate(backend, networks, seeds, expected)
+    return tally
+
+
+def replay_interleaved(backends: list, rec: Recording) -> list[Tally]:
+    """The recording's generations on every backend in turn, generation by generation (the order rotating), so a
+    slow spell of the machine, which lasts seconds here, hits every configuration alike."""
+    tallies = [Tally() for _ in backends]
+    for g, ((networks, seeds), expected) in enumerate(zip(rec.generations, rec.fitnesses)):
+        for i in range(len(backends)):
+            k = (g + i) % len(backends)
+            tallies[k].evaluate(backends[k], networks, seeds, expected)
+    return tallies
 
 
 def main(argv=None) -> int:
@@ -145,7 +170,7 @@ def main(argv=None) -> int:
     parser.add_argument("--pop-size", type=int, default=150, help="population (default 150)")
     parser.add_argument("--episodes", type=int, default=3, help="episodes per candidate per generation (default 3)")
     parser.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
-    parser.add_argument("--repeats", type=int, default=3, help="interleaved replays per configuration; the median is shown (default 3)")
+    parser.add_argument("--repeats", type=int, default=3, help="replays per configuration; the median is shown (default 3)")
     args = parser.parse_args(argv)
     if min(args.generations or 1, args.pop_size, args.episodes, args.repeats, *args.workers) < 1:
         parser.error("--generations, --pop-size, --episodes, --repeats and --workers must be at least 1")
@@ -162,16 +187,27 @@ def main(argv=None) -> int:
         configs = [(rec.in_process, None)] + [(args.backend, w) for w in workers]
         times, cpus = [[] for _ in configs], [[] for _ in configs]
         same = True
-        for _ in range(args.repeats):  # interleaved, so a slow spell of the machine hits each
+        if args.backend == "process":  # every configuration up at once (idle workers take no CPU), interleaved by generation
+            backends = [make_backend(name, rec.task, workers=w) for name, w in configs]
+            for backend in backends:
+                backend.evaluate(rec.generations[0][0][:2], rec.generations[0][1])  # workers up, envs made
+            for _ in range(args.repeats):
+                for tally, done, used in zip(replay_interleaved(backends, rec), times, cpus):
+                    done.append(tally.seconds)
+                    used.append((tally.cpu, tally.critical))
+                    same &= tally.same and tally.steps == rec.steps
+            for backend in backends:
+                backend.close()
+        for _ in range(args.repeats if args.backend == "ray" else 0):  # interleaved by replay, so a slow spell hits each
             for (name, w), done, used in zip(configs, times, cpus):
                 # one backend at a time (Ray actors each hold a CPU); its start is not timed
                 backend = make_backend(name, rec.task, workers=w)
                 backend.evaluate(rec.generations[0][0][:2], rec.generations[0][1])  # workers up, envs made
-                seconds, cpu, critical, ok = replay(backend, rec)
+                tally = replay(backend, rec)
                 backend.close()
-                done.append(seconds)
-                used.append((cpu, critical))
-                same &= ok
+                done.append(tally.seconds)
+                used.append((tally.cpu, tally.critical))
+                same &= tally.same and tally.steps == rec.steps
         all_same &= same
         rates = [rec.steps / statistics.median(t) for t in times]
         # per configuration: the median over repeats of the workers' CPU seconds and of the critical path
@@ -192,7 +228,8 @@ def main(argv=None) -> int:
     load = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip() if os.name == "posix" else "?"
     print()
     print(f"`{command}` ({time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} CPUs, uptime: {load}; population "
-          f"{args.pop_size}, {args.episodes} episodes, seed {args.seed}, median of {args.repeats} interleaved replays; "
+          f"{args.pop_size}, {args.episodes} episodes, seed {args.seed}, median of {args.repeats} replays, interleaved "
+          f"{'generation by generation' if args.backend == 'process' else 'replay by replay'}; "
           f"fitnesses and steps identical to the recording at every worker count: {'yes' if all_same else 'NO'})")
     print()
     print(markdown_table(HEADER, rows))
