@@ -57,6 +57,16 @@ def record(path: Path) -> None:
     os.replace(tmp, path)
 
 
+def recording(path: Path) -> dict:
+    """The recorded generations in ``path``, recorded first if the file is missing or of another version."""
+    data = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else None
+    if data is None or data.get("version") != VERSION:
+        print(f"recording generations to {path} (about a minute, once)", file=sys.stderr, flush=True)
+        record(path)
+        data = json.loads(path.read_text(encoding="utf-8"))
+    return data
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--stage", choices=[*STAGES, "both"], default="both")
@@ -66,11 +76,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error("--repeats must be at least 1")
-    data = json.loads(args.file.read_text(encoding="utf-8")) if args.file.is_file() else None
-    if data is None or data.get("version") != VERSION:
-        print(f"recording generations to {args.file} (about a minute, once)", file=sys.stderr, flush=True)
-        record(args.file)
-        data = json.loads(args.file.read_text(encoding="utf-8"))
+    data = recording(args.file)
     backend = BatchedBackend(EnvTask(ENV_ID))
     for stage in STAGES if args.stage == "both" else [args.stage]:
         gens = [data["generations"][str(g)] for g in STAGES[stage]]

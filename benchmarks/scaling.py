@@ -22,7 +22,7 @@ With Ray, one backend at a time (each actor holds a CPU), interleaved replay by 
 
 Per env and worker count: env steps per second (env steps over the seconds spent in
 ``evaluate``, network passes included, the networks' build from genomes not: it is the same in
-every configuration), the median of ``--repeats`` (default 3) interleaved replays; the speed-up
+every configuration), the median of ``--repeats`` (default 3) replays (interleaved as above); the speed-up
 over one worker and the parallel efficiency (speed-up / workers). On a machine shared with other
 jobs, the wall-clock ratio is capped by the cycles the others leave (two pure-Python processes
 run at about 1.0x one when the load average is twice the cores), so for the process backend on

@@ -139,6 +139,13 @@ class ChampionPolicy:
         confirmation = None if self.champion is None else self.champion["confirmation"]
         return confirmation is not None and confirmation >= threshold
 
+    def figures(self, threshold: float | None) -> dict:
+        """The champion's columns of a log row (and of the run's result)."""
+        champion = self.champion or {}
+        confirmed = self.confirmed(threshold) if self.confirming and threshold is not None else None
+        return {"champion_fitness": champion.get("fitness"), "champion_validation": champion.get("validation"),
+                "champion_confirmation": champion.get("confirmation"), "threshold_confirmed": confirmed}
+
     def state(self) -> dict:
         """What a checkpoint saves (plain data)."""
         return {"champion": self.champion, "confirmation_attempts": self.attempts}

@@ -9,9 +9,9 @@ stop. The env id is resolved once (:func:`ggp_agents.envs.resolve`) and the reso
 travels in the evaluation task. Seeds: :mod:`~ggp_agents.training.seeds`; the champion (chosen on
 validation seeds) and the confirmation of the fitness threshold on fresh seeds before the run
 stops on it: :mod:`~ggp_agents.training.champion_policy`; the run directory's files:
-:mod:`~ggp_agents.training.files`. At the end the champion is evaluated on held-out seeds
-(:mod:`~ggp_agents.training.heldout`) and written to ``champion.json`` (:mod:`ggp_agents.champion`), the result to ``summary.json``; the
-run is *solved* only if the held-out mean reaches the threshold, whatever stopped it. On an env
+:mod:`~ggp_agents.training.files`. At the end (:mod:`~ggp_agents.training.finish`) the champion is written to
+``champion.json`` (:mod:`ggp_agents.champion`), evaluated on held-out seeds (:mod:`~ggp_agents.training.heldout`), and
+the result written to ``summary.json``; the run is *solved* only if the held-out mean reaches the threshold, whatever stopped it. On an env
 that plays a set of levels, the held-out episodes play the held-out levels and the files record
 both sets (:mod:`~ggp_agents.training.levels`).
 
@@ -54,8 +54,7 @@ from pathlib import Path
 import numpy as np
 
 from ggp_agents.allowed_imports import check_env_id
-from ggp_agents.champion import save_champion
-from ggp_agents.config import atomic_write_text, decode_nonfinite, loads_checked, strict_dumps
+from ggp_agents.config import decode_nonfinite, strict_dumps
 from ggp_agents.envs import TWO_PLAYER, agent_spaces, resolve
 from ggp_agents.evaluation.backends import make_backend, resolve_backend_name
 from ggp_agents.evaluation.core import EnvTask, EvaluationError, OutOfTime, time_budget
@@ -63,15 +62,16 @@ from ggp_agents.selfplay import SelfPlayConfig, SelfPlayTask
 from ggp_agents.spaces import SpaceAdapter
 from ggp_agents.training.bounds import check_memory, check_workers, check_workers_backend
 from ggp_agents.training.champion_policy import ChampionPolicy, top_candidates
+from ggp_agents.training.checkpoints import Checkpoints
 from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config
 from ggp_agents.training.files import RunFiles
-from ggp_agents.training.heldout import play_heldout
+from ggp_agents.training.finish import finish_run
 from ggp_agents.training.init_from import check_algorithm, check_spaces, read_source
 from ggp_agents.training.levels import RunLevels
 from ggp_agents.training.lock import RunLock
 from ggp_agents.training.progress import progress_bar
 from ggp_agents.training.result import NoChampionError, TrainResult, log_row
-from ggp_agents.training.run_dir import check_same_levels, default_run_dir, os_error, os_reason, refuse_existing
+from ggp_agents.training.run_dir import check_same_levels, default_run_dir, refuse_existing
 
 __all__ = ["NoChampionError", "TrainResult", "resume", "train"]
 
@@ -128,7 +128,7 @@ class _Run:
         self._last_row = None
         self.backend = None  # made by generations(); may carry state of its own (state_dict/load_state_dict)
         self._generation_start = time.perf_counter()  # when the generation running now started
-        self._written = None  # the generation of the last checkpoint written or loaded
+        self.checkpoints = Checkpoints(files, cfg.keep_checkpoints)
         self._backend_state = None
         self.init_from = None  # the record of the run whose population this one started from (init_from.py)
 
@@ -159,49 +159,23 @@ class _Run:
             raise ValueError(f"{where}: its checkpoint's field 'strategy' is not a {self.cfg.algorithm} state this ggp reads: {e!r}") from None
         self.init_from = source.record()
 
-    def snapshot(self) -> None:
-        """Remember the state after a complete generation (what a checkpoint writes)."""
-        state = {
+    def state(self) -> dict:
+        """The run's state after a complete generation: what a checkpoint holds."""
+        return {
             "trainer": {"evaluations": self.evaluations, "env_steps": self.env_steps, "elapsed": self.elapsed, "last_best": self.last_best,
                         "retries": self.retries, **self.champions.state()},
             "log_row": self._last_row,  # restores the log's last line if a crash cut it off
             "backend": self.backend.state_dict() if hasattr(self.backend, "state_dict") else None,
             "strategy": self.strategy.state_dict(),
         }
-        self._snapshot = (self.strategy.generation, self.files.checkpoint_text(self.strategy.generation, state))
 
-    def checkpoint(self) -> Path:
-        """Write the last snapshot: a Ctrl-C in the middle of a generation never saves half of one.
-        A write that fails (a full disk) is an OSError saying which checkpoint the run can resume from."""
-        generation, text = self._snapshot
-        try:
-            path = self.files.write_checkpoint(generation, text, self.cfg.keep_checkpoints)
-        except OSError as e:
-            if self._written is None:
-                raise  # a new run's first checkpoint: start() says what to do
-            raise os_error(e, f"cannot write the checkpoint of generation {generation} in {self.files.checkpoint_dir} ({os_reason(e)}); "
-                            f"the run is saved up to its checkpoint of generation {self._written}: make room and continue with "
-                            f"`ggp resume {self.run_dir}`") from None
-        self._written = generation
-        return path
+    def snapshot(self) -> None:
+        """Remember the state after a complete generation (:meth:`Checkpoints.take`)."""
+        self.checkpoints.take(self.strategy.generation, self.state())
 
     def start(self) -> None:
-        """A new run's first files, config.json and the generation-0 checkpoint (so a run that fails in
-        its first generation can still be resumed), or neither: if one cannot be written (a full
-        disk), what was written is removed, and the OSError says to start again."""
-        try:
-            self.write_config()
-            self.snapshot()
-            self.checkpoint()
-        except OSError as e:
-            for path in (self.files.checkpoint_dir / "checkpoint-000000.json", self.files.config_path):
-                try:
-                    path.unlink()
-                except OSError:
-                    pass
-            raise os_error(e, f"cannot write the run's first files in {self.run_dir} ({os_reason(e)}); no checkpoint was written, so "
-                            "there is nothing to resume: make room (or fix the permissions) and start again with the same "
-                            "`ggp train` command") from None
+        """A new run's first files: config.json and the generation-0 checkpoint, or neither (:meth:`Checkpoints.first`)."""
+        self.checkpoints.first(self.write_config, self.strategy.generation, self.state())
 
     def restore(self, data: dict) -> None:
         """The state of a checkpoint (validated by :meth:`RunFiles.read_checkpoint`); a part the
@@ -227,7 +201,7 @@ class _Run:
         if self._last_row is not None and not isinstance(self._last_row.get("generation"), int):
             raise ValueError(f"{where}: field 'log_row.generation' must be an integer")
         self._backend_state = data.get("backend")
-        self._written = data["generation"]
+        self.checkpoints.written = data["generation"]
         self.files.truncate_log(self.strategy.generation, self._last_row)
 
     # ------------------------------------------------------------------- loop
@@ -253,7 +227,7 @@ class _Run:
         then the champion's held-out episodes, which are outside the time budget: never cut."""
         with time_budget(self.cfg.time_limit, self.training_time):
             stopped_by = self.generations()
-        return self.finish(stopped_by)
+        return finish_run(self, stopped_by)
 
     def training_time(self) -> float:
         """Seconds of training so far, the generation running now included (the time budget's clock)."""
@@ -264,7 +238,7 @@ class _Run:
         complete one (what its checkpoint holds, so a resume goes on exactly as an uninterrupted run),
         the time spent on the unfinished one counted in this run's figures; the stop reason."""
         spent = time.perf_counter() - self._generation_start
-        data = loads_checked(self._snapshot[1], "the last complete generation's state", "checkpoint")
+        data = self.checkpoints.last()
         self.strategy.load_state_dict(data["strategy"])
         t = data["trainer"]
         self.evaluations, self.env_steps, self.last_best = int(t["evaluations"]), int(t["env_steps"]), float(t["last_best"])
@@ -303,9 +277,9 @@ class _Run:
                 if bar is not None:
                     bar.update(row, self.elapsed)
                 if strategy.generation % cfg.checkpoint_every == 0:
-                    self.checkpoint()
+                    self.checkpoints.write()
         except KeyboardInterrupt:
-            path = self.checkpoint()
+            path = self.checkpoints.write()
             if bar is not None:
                 bar.close()
             print(f"\ninterrupted: checkpoint {path} written; continue with:\n  ggp resume {self.run_dir}")
@@ -316,7 +290,7 @@ class _Run:
             backend.close()
         if bar is not None:
             bar.close()
-        self.checkpoint()
+        self.checkpoints.write()
         return stopped_by
 
     def generation(self, backend) -> dict:
@@ -345,7 +319,7 @@ class _Run:
         retried = backend.retries - retries_before
         self.retries += retried
         row = log_row(strategy.generation, networks, result, seconds, metrics, {
-            "best_so_far": strategy.best_fitness, **self.champion_figures(),
+            "best_so_far": strategy.best_fitness, **self.champions.figures(self.threshold),
             "evaluations": self.evaluations, "env_steps": self.env_steps, "elapsed": self.elapsed, "retries": retried,
         })
         if (levels := self.levels.labels(seeds)) is not None:
@@ -356,87 +330,6 @@ class _Run:
         self.files.append_log(row)
         self._last_row = row
         return row
-
-    def champion_figures(self) -> dict:
-        """The champion's columns of a log row."""
-        champion = self.champions.champion or {}
-        confirmed = None
-        if self.champions.confirming and self.threshold is not None:
-            confirmed = self.champions.confirmed(self.threshold)
-        return {"champion_fitness": champion.get("fitness"), "champion_validation": champion.get("validation"),
-                "champion_confirmation": champion.get("confirmation"), "threshold_confirmed": confirmed}
-
-    def finish(self, stopped_by: str) -> TrainResult:
-        strategy, cfg = self.strategy, self.cfg
-        champion, fitness = self.champions.final()
-        if champion is None and stopped_by == "time_limit":
-            raise NoChampionError(
-                f"the time limit ({cfg.time_limit:g} s) passed before the first generation on {self.env_id} finished, so there "
-                f"is no champion yet; {self.run_dir} holds the run's settings and its generation-0 checkpoint: continue with "
-                f"`ggp resume {self.run_dir} --time-limit SECONDS` and a longer limit"
-            )
-        if champion is None:
-            raise NoChampionError(
-                f"no candidate had a finite fitness on {self.env_id} in {strategy.generation} generation(s), so there is no champion"
-            )
-        network = strategy.network(champion)
-        genome = strategy.candidate_to_data(champion)
-        # saved before the held-out episodes: if they fail, the champion is not lost
-        self.save_champion(network, genome, fitness, {"episodes": cfg.heldout_episodes, "mean": None, "std": None,
-                                                      "fitness_key": cfg.fitness_key})
-        heldout, retries = [], 0
-        if cfg.heldout_episodes:  # on a level set: the held-out levels
-            heldout, retries = play_heldout(self.levels.heldout_task, network, self.streams.heldout(cfg.heldout_episodes), self.env_id,
-                                            cfg.fitness_key)
-        mean = float(np.mean(heldout)) if heldout else float("nan")
-        std = float(np.std(heldout)) if heldout else float("nan")
-        solved = None if self.threshold is None or not heldout else bool(mean >= self.threshold)
-        figures = self.champion_figures()
-        result = TrainResult(
-            champion=champion,
-            network=network,
-            fitness=fitness,
-            heldout_mean=mean,
-            heldout_std=std,
-            generations=strategy.generation,
-            evaluations=self.evaluations,
-            env_steps=self.env_steps,
-            elapsed=self.elapsed,
-            stopped_by=stopped_by,
-            run_dir=self.run_dir,
-            threshold=self.threshold,
-            validation=figures["champion_validation"],
-            confirmation=figures["champion_confirmation"],
-            solved=solved,
-            heldout_retries=retries,
-            levels=self.level_record,
-            retries=self.retries,
-        )
-        self.save_champion(network, genome, fitness, {"episodes": cfg.heldout_episodes, "mean": mean, "std": std,
-                                                      "fitness_key": cfg.fitness_key, "retries": retries})
-        atomic_write_text(self.run_dir / "summary.json", strict_dumps(result.summary(), indent=2) + "\n")
-        return result
-
-    def save_champion(self, network, genome, fitness: float, heldout: dict) -> None:
-        cfg = self.cfg
-        save_champion(
-            self.run_dir / "champion.json",
-            algorithm=cfg.algorithm,
-            env_id=self.env_id,
-            env_kwargs=self.env_kwargs,
-            adapter=self.adapter,
-            network=network,
-            genome=genome,
-            fitness=fitness,
-            heldout=heldout,
-            seed=cfg.seed,
-            generation=self.strategy.generation,
-            run_id=self.files.run_id,
-            config_hash=self.files.hash,
-            max_episode_steps=self.task.env.step_cap,
-            levels=self.level_record,
-        )
-
 
 def train(
     env_id: str,
