@@ -3,8 +3,9 @@
 :class:`NetworkBatch` itself places its networks one shape at a time (a fancy assignment per shape
 and layer, with ``np.ix_``). :func:`stack` packs them first (:func:`~ggp_agents.network.wire.pack`:
 one array of every value, a few integers per network) and places every value with a few array
-operations over the whole generation (:func:`from_packed`): 2-3x faster on Flappy Bird's
-generations (1-15 shapes of 150 networks; benchmarks/RESULTS.md), and the same arrays, bit for bit
+operations over the whole generation (:func:`from_packed`): 1.6x faster on Flappy Bird's first
+generations (1-5 shapes of 150 networks) and 2.6x on late ones (8-15 shapes; ``benchmarks/stacking.py``),
+and the same arrays, bit for bit
 (tests/agents/test_wire.py). A process or Ray worker stacks the packed chunk it receives as it is.
 """
 

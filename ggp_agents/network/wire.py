@@ -1,13 +1,14 @@
-"""Networks on their way to a worker: a chunk of a generation as one layout list and one array.
+"""Networks on their way to a worker: a chunk of a generation as a few integers per network and one array.
 
 A process or Ray worker receives a chunk of a generation's networks every generation. Pickled one
-by one (:meth:`Network.__reduce__`), each network costs about 12 us to dump and 17 us to load
-(measured on Flappy Bird's 150 networks a generation: 1.9 ms and 2.6 ms, as much as the pool's
-whole cost per generation, benchmarks/RESULTS.md "Every core"). :func:`pack` puts a chunk's
-float64 arrays in one array (one ``np.concatenate``) and each network's shape in a few integers
-(the layer sizes: every array's shape follows from them and the inputs); :func:`unpack` gives the
-networks back, every array a view of that one array, with the same values, so an evaluation is
-bit for bit the one the networks themselves would give.
+by one (:meth:`Network.__reduce__`), each network cost about 12 us to dump and 17 us to load
+(Flappy Bird's 150 networks a generation: 1.9 ms and 2.6 ms, as much as the pool's whole cost
+per generation; benchmarks/RESULTS.md, "Networks packed for the workers"). :func:`pack` puts a
+chunk's float64 arrays in one array (their buffers joined) and each network's shape in a few
+integers (its layer sizes: every array's shape follows from them and the inputs); :func:`unpack`
+gives the networks back, every array a view of that one array, with the same values, so an
+evaluation is bit for bit the one the networks themselves would give. A worker usually needs no
+networks at all: it stacks the chunk as it is (:func:`~ggp_agents.network.stacking.stack`).
 
 What does not travel: ``node_keys``, the labels drawings use (``Network.node_keys``), which a worker
 never reads; the unpacked networks have none. Networks that do not share their inputs, outputs
