@@ -186,28 +186,26 @@ def main(argv=None) -> int:
         print(f"{env_id}: recorded {len(rec.generations)} generations, {rec.steps:,} steps on {rec.in_process}", flush=True)
         configs = [(rec.in_process, None)] + [(args.backend, w) for w in workers]
         times, cpus = [[] for _ in configs], [[] for _ in configs]
-        same = True
+        tallies = []  # (configuration, Tally) of every replay
         if args.backend == "process":  # every configuration up at once (idle workers take no CPU), interleaved by generation
             backends = [make_backend(name, rec.task, workers=w) for name, w in configs]
             for backend in backends:
                 backend.evaluate(rec.generations[0][0][:2], rec.generations[0][1])  # workers up, envs made
             for _ in range(args.repeats):
-                for tally, done, used in zip(replay_interleaved(backends, rec), times, cpus):
-                    done.append(tally.seconds)
-                    used.append((tally.cpu, tally.critical))
-                    same &= tally.same and tally.steps == rec.steps
+                tallies += enumerate(replay_interleaved(backends, rec))
             for backend in backends:
                 backend.close()
-        for _ in range(args.repeats if args.backend == "ray" else 0):  # interleaved by replay, so a slow spell hits each
-            for (name, w), done, used in zip(configs, times, cpus):
-                # one backend at a time (Ray actors each hold a CPU); its start is not timed
-                backend = make_backend(name, rec.task, workers=w)
-                backend.evaluate(rec.generations[0][0][:2], rec.generations[0][1])  # workers up, envs made
-                tally = replay(backend, rec)
-                backend.close()
-                done.append(tally.seconds)
-                used.append((tally.cpu, tally.critical))
-                same &= tally.same and tally.steps == rec.steps
+        else:  # Ray: one backend at a time (each actor holds a CPU), interleaved by replay, so a slow spell hits each
+            for _ in range(args.repeats):
+                for k, (name, w) in enumerate(configs):
+                    backend = make_backend(name, rec.task, workers=w)
+                    backend.evaluate(rec.generations[0][0][:2], rec.generations[0][1])  # workers up, envs made; not timed
+                    tallies.append((k, replay(backend, rec)))
+                    backend.close()
+        for k, tally in tallies:
+            times[k].append(tally.seconds)
+            cpus[k].append((tally.cpu, tally.critical))
+        same = all(tally.same and tally.steps == rec.steps for _, tally in tallies)
         all_same &= same
         rates = [rec.steps / statistics.median(t) for t in times]
         # per configuration: the median over repeats of the workers' CPU seconds and of the critical path

@@ -31,14 +31,19 @@ def stack(networks) -> NetworkBatch:
     return from_packed(chunk) if isinstance(chunk, Packed) else NetworkBatch(list(chunk))
 
 
-def _ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+def _offsets(lengths: np.ndarray) -> np.ndarray:
+    """Where each of consecutive blocks of ``lengths`` starts: the sum of the lengths before it."""
+    return np.cumsum(lengths) - lengths
+
+
+def _ranges(starts, lengths: np.ndarray) -> np.ndarray:
     """``concatenate([arange(s, s + n) for s, n in zip(starts, lengths)])``, in a few array operations."""
-    return np.repeat(starts - np.cumsum(lengths) + lengths, lengths) + np.arange(int(lengths.sum()))
+    return np.repeat(starts - _offsets(lengths), lengths) + np.arange(int(lengths.sum()))
 
 
 def _before(x: np.ndarray, first: np.ndarray, counts: np.ndarray) -> np.ndarray:
     """Per element of ``x`` (segments of ``counts`` elements starting at ``first``), the sum of its segment's earlier elements."""
-    total = np.cumsum(x) - x
+    total = _offsets(x)
     return total - np.repeat(total[first], counts)
 
 
@@ -53,7 +58,7 @@ def from_packed(chunk: Packed) -> NetworkBatch:
     P, n_in, n_out = chunk.count, chunk.n_inputs, chunk.n_outputs
     counts, size, flat = chunk.layers, chunk.sizes, chunk.values
     T = size.size
-    first = np.cumsum(counts) - counts  # each network's first layer
+    first = _offsets(counts)  # each network's first layer
     net = np.repeat(np.arange(P), counts)  # each layer's network
     pos = np.arange(T) - first[net]
     is_out = pos == counts[net] - 1
@@ -62,21 +67,21 @@ def from_packed(chunk: Packed) -> NetworkBatch:
     sizes = np.zeros(H + 1, dtype=np.intp)
     np.maximum.at(sizes, L[~is_out], size[~is_out])
     sizes[H] = n_out
-    starts = n_in + np.cumsum(sizes) - sizes
+    starts = n_in + _offsets(sizes)
     before = _before(size, first, counts)  # nodes of the network's earlier layers
     width = n_in + before
     nodes = np.add.reduceat(size, first)  # per network
     rec = chunk.recurrent.astype(np.intp)
     wlen = width * size
     w_total = np.add.reduceat(wlen, first)
-    net_start = np.cumsum(w_total + nodes + rec * nodes * nodes)
-    net_start -= w_total + nodes + rec * nodes * nodes
-    if int(net_start[-1] + w_total[-1] + nodes[-1] + rec[-1] * nodes[-1] ** 2) != flat.size:
+    per_net = w_total + nodes + rec * nodes * nodes  # values: weights, biases, recurrent weights
+    net_start = _offsets(per_net)
+    if int(per_net.sum()) != flat.size:
         raise ValueError(f"a packed chunk of {P} networks holds {flat.size} values, which its layer sizes do not account for")
     w_start = net_start[net] + _before(wlen, first, counts)
     b_start = (net_start + w_total)[net] + before
     # colmap: network p's column j is batch column colmap[base[p] + j]
-    base = np.cumsum(n_in + nodes) - (n_in + nodes)
+    base = _offsets(n_in + nodes)
     colmap = np.empty(int(base[-1] + n_in + nodes[-1]), dtype=np.intp)
     colmap[_ranges(base, np.full(P, n_in))] = np.tile(np.arange(n_in), P)
     colmap[_ranges(base[net] + width, size)] = _ranges(starts[L], size)
@@ -84,11 +89,11 @@ def from_packed(chunk: Packed) -> NetworkBatch:
     def place(begin, rows, n_rows, out_rows, total):
         """Values of blocks ``rows x size`` per layer from ``begin`` into a zeroed buffer whose layer ``L``
         is ``(P, out_rows[L], sizes[L])``; ``n_rows(layer, r)`` is the row each value goes to."""
-        offsets = np.cumsum(P * out_rows * sizes) - P * out_rows * sizes
+        offsets = _offsets(P * out_rows * sizes)
         buffer = np.zeros(total)
         lengths = rows * size
         layer = np.repeat(np.arange(T), lengths)
-        within = np.arange(int(lengths.sum())) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+        within = _ranges(0, lengths)  # each value's place in its block
         r, c = np.divmod(within, size[layer])
         Ls = L[layer]
         buffer[offsets[Ls] + ((net[layer] * out_rows[Ls] + n_rows(layer, r)) * sizes[Ls] + c)] = flat[begin[layer] + within]
