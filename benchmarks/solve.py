@@ -148,6 +148,14 @@ RANDOM_START_BARS = {  # the same bars, trained with random starts (start="rando
                   _flags, 18, lambda m: f"flag in {m:.0f}/{HELDOUT}", {"level": level, "start": "random"}, {"level": level})]
 }
 BARS.update(RANDOM_START_BARS)
+STALL_STEPS = 90  # 3 s without a new best x
+STALL_BARS = {  # the same bars, trained on episodes cut after STALL_STEPS steps without progress, checked on whole ones
+    b.name: b
+    for level in (1, 2, 3)
+    for b in [Bar(f"ggp/Platformer-v1[level={level},stall_steps={STALL_STEPS}]", f"flag of level {level} (whole episodes) in >= 90 % of episodes",
+                  900.0, 5, _flags, 18, lambda m: f"flag in {m:.0f}/{HELDOUT}", {"level": level, "stall_steps": STALL_STEPS}, {"level": level})]
+}
+BARS.update(STALL_BARS)
 
 
 @dataclass
@@ -258,7 +266,7 @@ def machine_note() -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--envs", nargs="+", default=DEFAULT, metavar="ENV_ID",
-                        help=f"envs to run (default: all of {', '.join(DEFAULT)}; also {', '.join([*LEVEL_BARS, *RANDOM_START_BARS])})")
+                        help=f"envs to run (default: all of {', '.join(DEFAULT)}; also {', '.join([*LEVEL_BARS, *RANDOM_START_BARS, *STALL_BARS])})")
     parser.add_argument("--seeds", type=int, default=3, help="seeds 0 .. N-1 per env (default 3); the row is their median")
     parser.add_argument("--first-seed", type=int, default=0, help="start the seeds here: --first-seed K --seeds N runs K .. K+N-1 (default 0)")
     parser.add_argument("--budget-scale", type=float, default=1.0, help="multiply every time budget (e.g. 0.1 for a quick check)")

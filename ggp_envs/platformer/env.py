@@ -19,7 +19,7 @@ import os
 import numpy as np
 from gymnasium import spaces
 
-from .._base import GameEnv
+from .._base import GameEnv, check_range
 from ..canvas import load_pygame
 from ..keys import key_bindings
 from . import chipmunk
@@ -40,7 +40,7 @@ from .observation import (
     heuristic,
     tile_at,
 )
-from .physics import DT, JUMP_SPEED, MAX_FALL, PLAYER_HH, PLAYER_HW, RUN_SPEED, build_space, step_player
+from .physics import DT, JUMP_SPEED, MAX_FALL, PLAYER_HH, PLAYER_HW, RUN_SPEED, add_player, build_space, step_player
 
 __all__ = ["PlatformerEnv", "heuristic", "tile_at"]
 
@@ -63,6 +63,7 @@ FLAG_REWARD = 50.0
 ACTIONS = ((0, 0, 0), (1, 0, 0), (1, 0, 1), (1, 1, 0), (1, 1, 1), (0, 0, 1), (-1, 0, 0))
 
 ASLEEP, WALKING, SQUASHED, GONE = 0, 1, 2, 3  # enemy states
+MAX_STALL_STEPS = 100_000  # stall_steps' upper bound (longer than any level's time)
 STARTS = ("level", "random")  # where an episode starts: the S tile, or a standing spot drawn each reset
 
 _N_ACTIONS = len(ACTIONS)
@@ -134,7 +135,7 @@ class PlatformerEnv(GameEnv):
     ``info`` holds ``x`` (player x in tiles), ``coins``, ``stomps``, ``flag`` (bool),
     ``level`` (the level's number: 1 to 3 for a shipped level, 0 for a file or a text),
     ``time_left`` (steps), ``death`` (``""``, ``"pit"``, ``"spikes"`` or
-    ``"enemy"``) and ``score`` = whole tiles of best progress + 10 per coin + 10 per stomp
+    ``"enemy"``), with ``stall_steps`` set ``stalled`` (bool: ended by it), and ``score`` = whole tiles of best progress + 10 per coin + 10 per stomp
     + 100 for the flag.
 
     ## Starting State
@@ -154,7 +155,8 @@ class PlatformerEnv(GameEnv):
     - Termination: the player dies (falls below the map, touches spikes or an enemy's side)
       or reaches the flag (``info["flag"]`` is True).
     - Truncation: the level's time limit runs out (level 1: 1200 steps = 40 s, level 2: 1500,
-      level 3: 1800); a time-out is not a death and costs no penalty. The registered
+      level 3: 1800); a time-out is not a death and costs no penalty. With ``stall_steps``, also
+      that many steps without a new best x (Arguments). The registered
       ``max_episode_steps`` is longer than every level's limit.
 
     ## Arguments
@@ -176,6 +178,13 @@ class PlatformerEnv(GameEnv):
       ``"random"`` on a standing spot drawn each reset (Starting State), so training meets every
       part of a level, not only the parts a policy already gets to (judge on ``"level"``: a
       held-out ``start="level"``). Anything else is a ValueError naming both.
+    - ``stall_steps`` (default None: off): end an episode (truncated, ``info["stalled"]`` True)
+      when the player's best x has not grown for this many steps, and charge the time penalty of
+      the steps left, so it returns what standing still to the time-out would. For training:
+      an episode stuck before an obstacle costs ``stall_steps`` steps instead of the rest of the
+      level's time (two thirds of a level-2 run's env steps; ``benchmarks/solve.py``'s
+      ``stall_steps=90`` bars). Judge a policy on whole episodes (None). An int from 1 to 100,000,
+      else a ValueError naming the range.
 
     ## Levels
 
@@ -210,8 +219,8 @@ class PlatformerEnv(GameEnv):
 
     ## Version History
 
-    - v0: first version (lists of levels and ``start`` were added later without a new version:
-      every argument v0 took before plays as it did).
+    - v0: first version (lists of levels, ``start`` and ``stall_steps`` were added later without a
+      new version: every argument v0 took before plays as it did).
 
     ## Example
 
@@ -241,11 +250,13 @@ class PlatformerEnv(GameEnv):
             (5, jump), (5, jump, run), (6, ["LEFT"]), (6, ["LEFT"], jump), (6, ["LEFT"], run), (6, ["LEFT"], run, jump),
         )
 
-    def __init__(self, level: int | str | os.PathLike | Level | list = 1, render_mode: str | None = None, start: str = "level"):
+    def __init__(self, level: int | str | os.PathLike | Level | list = 1, render_mode: str | None = None, start: str = "level",
+                 stall_steps: int | None = None):
         if start not in STARTS:
             raise ValueError(f"invalid start={start!r}: expected one of {', '.join(map(repr, STARTS))} (the S tile, or a standing "
                              "spot drawn each reset)")
         self.start = start
+        self.stall_steps = None if stall_steps is None else check_range("stall_steps", stall_steps, 1, MAX_STALL_STEPS, integer=True)
         super().__init__(render_mode)
         self.action_space = spaces.Discrete(len(ACTIONS))
         low = np.array(self.layout.low, dtype=np.float32)
@@ -291,6 +302,12 @@ class PlatformerEnv(GameEnv):
         self.space, self.player_body, self.player_shape = build_space(self.level)
         self._handles = None  # their C handles, asked for on the first step
 
+    def _new_player(self) -> None:
+        """Replace the player's body and shape in the space by new ones (:func:`physics.add_player`)."""
+        self.space.remove(self.player_body, self.player_shape)
+        self.player_body, self.player_shape = add_player(self.space)
+        self._handles = None
+
     def __getstate__(self) -> dict:  # C handles are not copied: a copy asks for its own
         state = dict(self.__dict__)
         state["_handles"] = None
@@ -315,6 +332,7 @@ class PlatformerEnv(GameEnv):
         self._start_x = self._x
         self._flag_x = lv.flag[1] * TILE + TILE / 2
         self._best_x = self._x
+        self._best_step = 0  # the step that last set a new best x (stall_steps counts from it)
         self._codes = list(self._start_codes)
         self._window_at = None  # the first cell of the tile window last observed (None: to be read again)
         self._items = dict(self._start_items)
@@ -341,6 +359,7 @@ class PlatformerEnv(GameEnv):
         self._flag = False
         self._dead = False
         self._death = ""  # what killed the player: "pit", "spikes" or "enemy"
+        self._stalled = False  # ended by stall_steps
         self._terminated = self._truncated = False
 
     # ------------------------------------------------------------------- state, for tests and tools
@@ -375,8 +394,8 @@ class PlatformerEnv(GameEnv):
         if len(self.levels) > 1 and self.levels[index := draw_index(self.np_random, len(self.levels))] is not self.level:
             self.level_index = index  # the episode's level, drawn from the seed (nothing is drawn for one level)
             self.set_level(self.levels[index])  # with a new pymunk space
-        elif self.steps:  # Chipmunk keeps some history in a space: start each episode from a new one
-            self._build_space()
+        elif self.steps:  # a new player in the level's space: it plays as a new space would
+            self._new_player()
         self._reset_state(self.np_random)
         if self.render_mode == "human":
             self.render()
@@ -408,6 +427,7 @@ class PlatformerEnv(GameEnv):
             if new_best > self._best_x:
                 reward += PROGRESS_REWARD * (new_best - self._best_x) / (self._flag_x - self._start_x)
                 self._best_x = new_best
+                self._best_step = self.steps + 1
         reward -= TIME_PENALTY
         self.steps += 1
         if not self._dead and y - PLAYER_HH > ROWS * TILE:
@@ -422,6 +442,9 @@ class PlatformerEnv(GameEnv):
             self._terminated = True
         elif self.steps >= self.level.time_limit:
             self._truncated = True
+        elif self.stall_steps is not None and self.steps - self._best_step >= self.stall_steps:
+            self._truncated = self._stalled = True
+            reward -= TIME_PENALTY * (self.level.time_limit - self.steps)  # the rest of the time, as if spent standing
         if self.render_mode == "human":
             self.render()
         return self.observation(), reward, self._terminated, self._truncated, self.current_info()
@@ -429,7 +452,7 @@ class PlatformerEnv(GameEnv):
     def current_info(self) -> dict:
         """The info of the current state (what ``step`` returns with it)."""
         progress = (self._best_x - self._start_x) / TILE
-        return {
+        info = {
             "x": self._x / TILE,
             "coins": self._coins,
             "stomps": self._stomps,
@@ -439,6 +462,9 @@ class PlatformerEnv(GameEnv):
             "death": self._death,
             "score": int(progress) + 10 * self._coins + 10 * self._stomps + (100 if self._flag else 0),
         }
+        if self.stall_steps is not None:
+            info["stalled"] = self._stalled
+        return info
 
     # -------------------------------------------------------------------------------- rules
     def _standing(self) -> bool:

@@ -77,7 +77,7 @@ class PlatformerGenEnv(PlatformerEnv):
       or reaches the flag (``info["flag"]`` is True).
     - Truncation: the level's time limit runs out: ``steps_per_tile`` (10) env steps per tile of
       the level's width, rounded up to 100 (1,300 to 2,000 steps); a time-out is not a death and
-      costs no penalty. The registered ``max_episode_steps`` is longer than every such limit.
+      costs no penalty. With ``stall_steps``, also that many steps without a new best x. The registered ``max_episode_steps`` is longer than every such limit.
 
     ## Arguments
 
@@ -90,6 +90,8 @@ class PlatformerGenEnv(PlatformerEnv):
     - ``render_mode``: ``None``, ``"human"`` or ``"rgb_array"``, as ``ggp/Platformer-v0``.
     - ``start`` (default ``"level"``): ``"level"`` starts on ``S``, ``"random"`` on a standing spot
       drawn each reset, as ``ggp/Platformer-v0``.
+    - ``stall_steps`` (default None): end an episode after that many steps without a new best x,
+      as ``ggp/Platformer-v0``.
 
     Out-of-range values are a ValueError naming the valid range.
 
@@ -117,12 +119,13 @@ class PlatformerGenEnv(PlatformerEnv):
     proof_env: type | None = None  # whose rules prove a level completable (None: v0's PlatformerEnv)
 
     def __init__(self, num_levels: int = 0, start_level: int = 0, difficulty: str | dict | Difficulty = "easy",
-                 render_mode: str | None = None, start: str = "level"):
+                 render_mode: str | None = None, start: str = "level", stall_steps: int | None = None):
         self.num_levels = check_range("num_levels", num_levels, 0, MAX_LEVEL_INDEX, integer=True)
         self.start_level = check_range("start_level", start_level, 0, MAX_LEVEL_INDEX, integer=True)
         self.difficulty = resolve_difficulty(difficulty)
         self.level_index = self.start_level
-        super().__init__(level=generate(self.level_index, self.difficulty, self.proof_env), render_mode=render_mode, start=start)
+        super().__init__(level=generate(self.level_index, self.difficulty, self.proof_env), render_mode=render_mode, start=start,
+                         stall_steps=stall_steps)
 
     def _level_of(self, rng) -> int:
         """An episode's level index, drawn from ``rng`` (the env's ``np_random`` just after seeding)."""

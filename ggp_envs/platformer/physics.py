@@ -19,7 +19,7 @@ import pymunk
 from . import chipmunk
 from .level import ROWS, TILE, Level
 
-__all__ = ["build_space", "move_player", "step_player"]
+__all__ = ["add_player", "build_space", "move_player", "step_player"]
 
 DT = 1.0 / 30.0  # seconds per env step
 SUBSTEPS = 2  # pymunk steps per env step
@@ -50,12 +50,22 @@ def build_space(level: Level) -> tuple[pymunk.Space, pymunk.Body, pymunk.Shape]:
         shape.friction = 0.0
         shape.elasticity = 0.0
         space.add(shape)
+    return (space, *add_player(space))
+
+
+def add_player(space: pymunk.Space) -> tuple[pymunk.Body, pymunk.Shape]:
+    """A new player body and box shape in ``space``, as ``(body, shape)``.
+
+    An episode's player is new in the level's space (the env removes the last one): the static
+    boxes keep nothing of an episode, so the episode plays bit for bit as in a new space, for a
+    third of the cost of building one.
+    """
     body = pymunk.Body(1.0, math.inf)
     shape = pymunk.Poly.create_box(body, (2 * PLAYER_HW, 2 * PLAYER_HH))
     shape.friction = 0.0
     shape.elasticity = 0.0
     space.add(body, shape)
-    return space, body, shape
+    return body, shape
 
 
 def move_player(space: pymunk.Space, body: pymunk.Body, shape: pymunk.Shape, move: int, run: int, jump: int,

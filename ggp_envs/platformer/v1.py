@@ -52,8 +52,8 @@ _HISTORY = """## Version History
   8 columns ahead instead of 5, and each observed enemy's velocity: an enemy walks either way
   from its random start, and a player without memory could not tell one walking towards it
   from one walking away. Physics, rules, rewards, levels and actions are v0's otherwise.
-  (``start``, random standing spots, came later to both versions without a new one: the
-  default plays as before.)
+  (``start``, random standing spots, and ``stall_steps``, episodes cut without progress, came
+  later to both versions without a new one: the defaults play as before.)
 - v0: first version."""
 
 

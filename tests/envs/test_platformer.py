@@ -21,6 +21,7 @@ from ggp_envs.platformer.env import (
 )
 from ggp_envs.platformer.level import LEVELS, ROWS, TILE, load_level, parse_level
 from ggp_envs.platformer.observation import I_ENEMIES, tile_at
+from ggp_envs.platformer.v1 import PlatformerV1Env
 
 GROUND_Y = 13 * TILE - 7.0  # the player's centre y standing on the ground rows of every level
 
@@ -319,6 +320,27 @@ def test_reset_does_not_depend_on_earlier_episodes():
         assert sa[1:4] == sb[1:4]
         if sa[2] or sa[3]:
             break
+
+
+@pytest.mark.parametrize("version", [0, 1])
+@pytest.mark.parametrize("level", [1, 2, 3])
+def test_episodes_after_the_first_play_as_in_a_new_env(level, version):
+    """Each reset puts a new player into the level's space; every episode plays bit for bit as in a new env."""
+    make = PlatformerEnv if version == 0 else PlatformerV1Env
+    played = make(level=level)
+    rng = np.random.default_rng(level)
+    for episode in range(12):
+        actions = rng.choice(7, size=600, p=rng.dirichlet(np.full(7, 0.5))).tolist()  # each episode its own habits
+        new = make(level=level)
+        a, b = played.reset(seed=episode)[0], new.reset(seed=episode)[0]
+        np.testing.assert_array_equal(a, b)
+        for action in actions:
+            sa, sb = played.step(action), new.step(action)
+            assert sa[0].tobytes() == sb[0].tobytes() and sa[1:4] == sb[1:4]
+            assert (played.x, played.y, played.vx, played.vy) == (new.x, new.y, new.vx, new.vy)
+            if sa[2] or sa[3]:
+                break
+    assert len(played.space.bodies) == 1 and len(played.space.shapes) == len(new.space.shapes)  # one player, not one per episode
 
 
 def test_copies_own_a_consistent_space():
