@@ -7,10 +7,9 @@
 For each env and each seed 0 .. N-1 (``--seeds N``) one NEAT run with the **default
 configuration**: ``train(env_id, "neat", seed=s)`` with the default ``NEATConfig`` and the
 default ``TrainConfig`` (fitness = the episode return, 3 episodes per candidate, the default
-backend); only the stop settings are set by this script. The run trains in chunks (``train``,
-then ``resume`` with a later stop; resume is exact, so chunking does not change the
-trajectory). After each chunk the champion (``champion.json``, the best candidate by training
-fitness so far) plays 20 episodes on the run's held-out seeds
+backend); only the stop settings are set by this script. The run is one ``train`` call whose
+``callback`` (:mod:`ggp_agents.training.callback`) checks the bar every so often: the champion
+(``Progress.champion()``, what ``champion.json`` would hold) plays 20 episodes on the run's held-out seeds
 (:func:`ggp_agents.training.heldout_seeds`), never seen in training, and the bar is checked on
 the final ``info`` of each episode. The run stops when the bar is met or its time budget is
 spent.
@@ -20,10 +19,12 @@ training, writing the run directory and checkpoints, and the held-out checks the
 check is skipped (its result reused) when the champion has not changed since the last one,
 since it would replay the same network on the same seeds. Chunks are sized so checks cost
 little: CartPole is checked after every generation; the other games after 5 generations,
-then after each stretch of training (the trainer's ``time_limit``) of ~10 s
-(``--min-chunk-seconds``), or 3 times the last check's duration, or 5 generations at the last
-chunk's pace, whichever is longest: a time is thus the end of the chunk in which the bar was
-met. The row's time is the median over the seeds; a seed that does not meet its bar counts as
+then after each stretch of ~10 s of training (``--min-chunk-seconds``), or 3 times the last
+check's duration, or 5 generations at the run's pace, whichever is longest: a time is thus the
+end of the stretch in which the bar was met. (Until 2026-12-24 each stretch was a ``resume`` of
+the run, whose restarts, the process backend's workers above all, took up to a third of a
+platformer bar's wall time; the times in benchmarks/RESULTS.md before then include them.)
+The row's time is the median over the seeds; a seed that does not meet its bar counts as
 slower than every seed that does.
 
 Bars (issue 7) on 20 held-out episodes:
@@ -46,10 +47,13 @@ Not in the default list (issue 13's targets: ``--envs 'ggp/Platformer-v1[level=1
 - ``ggp/Platformer-v1[level=N,start=random]``: the same bar, trained with random starts
   (``env_kwargs={"level": N, "start": "random"}``: each episode from a standing spot drawn from
   its seed), the held-out episodes played from the ``S`` tile (``{"level": N}``).
+- ``ggp/Platformer-v1[level=N,stall_steps=90]``: the same bar, trained on episodes that end after
+  90 steps (3 s) without a new best x (``stall_steps``, charged the rest of the level's time),
+  the held-out episodes whole (``{"level": N}``).
 
 A bar that is not met reports the best metric any check reached and the time spent.
 
-The runs are ordinary run directories (``train`` then ``resume``), in a temporary folder or
+The runs are ordinary run directories, in a temporary folder or
 ``--out DIR``: ``ggp runs DIR`` lists them and ``ggp report 'DIR/ggp-Pong-v0-seed*'`` compares
 the seeds of one env. They hold no held-out figures (``heldout_episodes=0``: this script checks
 its bars itself, and the bars are not fitness thresholds) and no threshold (``inf``: never stop on it).
@@ -80,7 +84,7 @@ os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 import numpy as np  # noqa: E402
 
 from ggp_agents.champion import load_champion  # noqa: E402
-from ggp_agents.training import TrainConfig, heldout_seeds, resume, train  # noqa: E402
+from ggp_agents.training import TrainConfig, heldout_seeds, train  # noqa: E402
 
 HELDOUT = 20  # held-out episodes per check (issue 7)
 MIN_CHUNK_SECONDS = 10.0  # train at least this long between checks (scaled down with small budgets)
@@ -179,7 +183,11 @@ class Outcome:
 def play_heldout(run_dir: Path, seed: int, env_kwargs: dict | None = None) -> tuple[list[float], list[dict]]:
     """The champion's return and final info on each of the run's held-out seeds (on the env it trained on,
     or with ``env_kwargs`` instead)."""
-    champion = load_champion(run_dir)
+    return play_champion(load_champion(run_dir), seed, env_kwargs)
+
+
+def play_champion(champion, seed: int, env_kwargs: dict | None = None) -> tuple[list[float], list[dict]]:
+    """:func:`play_heldout` of a loaded (or in-memory) :class:`~ggp_agents.champion.Champion`."""
     env, adapter = champion.make_env(env_kwargs=env_kwargs)
     returns, infos = [], []
     try:
@@ -197,56 +205,63 @@ def play_heldout(run_dir: Path, seed: int, env_kwargs: dict | None = None) -> tu
     return returns, infos
 
 
+class _Checks:
+    """The callback of a :func:`solve` run: the bar checked on the champion every so often, the run stopped
+    when it is met or the budget's wall time is spent."""
+
+    def __init__(self, bar: Bar, seed: int, budget: float, chunk_seconds: float):
+        self.bar, self.seed, self.budget, self.chunk_seconds = bar, seed, budget, chunk_seconds
+        self.start = time.perf_counter()
+        self.met, self.seconds, self.generations = False, 0.0, 0
+        self.best, self.check_seconds, self.checks = -math.inf, 0.0, 0
+        self.last_network, self.last_metric = None, None
+        self.due_generation, self.due_elapsed = bar.min_chunk, 0.0  # the next check: after both
+
+    def __call__(self, progress) -> bool:
+        self.generations = progress.generation
+        wall = time.perf_counter() - self.start
+        if wall >= self.budget:
+            self.seconds = wall
+            return True
+        if progress.generation < self.due_generation or progress.elapsed < self.due_elapsed:
+            return False
+        t = time.perf_counter()
+        champion = progress.champion()
+        if champion.data["network"] == self.last_network:  # same champion, same seeds: same result
+            metric = self.last_metric
+        else:
+            metric = self.bar.metric(*play_champion(champion, self.seed, self.bar.check_kwargs))
+            self.checks += 1
+        self.last_network, self.last_metric = champion.data["network"], metric
+        check = time.perf_counter() - t
+        self.check_seconds += check
+        self.best = max(self.best, metric)
+        self.seconds = time.perf_counter() - self.start
+        print(
+            f"{self.bar.name} seed {self.seed}: gen {progress.generation}, {self.seconds:.1f} s, champion fitness "
+            f"{progress.row['champion_fitness']:.4g}, held-out {self.bar.show(metric)} (check {check:.1f} s)",
+            file=sys.stderr,
+            flush=True,
+        )
+        self.met = metric >= self.bar.threshold
+        # the next check: CartPole's after the next generation; the others' after ~chunk_seconds of training, 3x this
+        # check's time, or min_chunk generations at the run's pace, whichever is longest
+        per_generation = progress.elapsed / progress.generation
+        self.due_generation = progress.generation + 1
+        if self.bar.min_chunk > 1:
+            self.due_elapsed = progress.elapsed + max(self.chunk_seconds, CHECK_SHARE * check, self.bar.min_chunk * per_generation)
+        return self.met
+
+
 def solve(bar: Bar, seed: int, run_dir: Path, budget: float, min_chunk_seconds: float = MIN_CHUNK_SECONDS,
           init_from: Path | None = None) -> Outcome:
     """Train ``bar.env_id`` with the default configuration until its champion meets the bar or ``budget`` runs out
     (from the population of the run in ``init_from``, if given: benchmarks/curriculum.py)."""
-    start = time.perf_counter()
-    chunk_seconds = min(min_chunk_seconds, budget / 12)
-    generations, trained = 0, 0.0  # trained: the trainer's own elapsed seconds
-    stop_after = None  # seconds of training in the next chunk (None: the first chunk, bar.min_chunk generations)
-    best, check_seconds, checks = -math.inf, 0.0, 0
-    last_network, last_metric = None, None
-    while True:
-        left = budget - (time.perf_counter() - start)
-        if left <= 0:
-            return Outcome(seed, False, time.perf_counter() - start, generations, best, check_seconds, checks)
-        # the only settings we choose: CartPole checks every generation, the others every ~stop_after seconds
-        if bar.min_chunk == 1 or stop_after is None:
-            stop = dict(generations=generations + bar.min_chunk, time_limit=trained + left)
-        else:
-            stop = dict(generations=None, time_limit=trained + min(left, stop_after))
-        t = time.perf_counter()
-        if generations == 0:
-            result = train(bar.env_id, "neat", seed=seed, fitness_threshold=float("inf"), heldout_episodes=0, out=run_dir,
-                           progress=False, env_kwargs=bar.env_kwargs, init_from=init_from, **stop)
-        else:
-            result = resume(run_dir, **stop)
-        per_generation = (time.perf_counter() - t) / max(1, result.generations - generations)
-        generations, trained = result.generations, result.elapsed
-
-        t = time.perf_counter()
-        network = load_champion(run_dir).data["network"]
-        if network == last_network:  # same champion, same seeds: same result
-            metric = last_metric
-        else:
-            metric = bar.metric(*play_heldout(run_dir, seed, bar.check_kwargs))
-            checks += 1
-        last_network, last_metric = network, metric
-        check = time.perf_counter() - t
-        check_seconds += check
-        best = max(best, metric)
-        elapsed = time.perf_counter() - start
-        print(
-            f"{bar.name} seed {seed}: gen {generations}, {elapsed:.1f} s, champion fitness {result.fitness:.4g}, "
-            f"held-out {bar.show(metric)} (check {check:.1f} s)",
-            file=sys.stderr,
-            flush=True,
-        )
-        if metric >= bar.threshold:
-            return Outcome(seed, True, elapsed, generations, best, check_seconds, checks)
-        # at least ~min_chunk generations (at the last chunk's pace) and ~chunk_seconds, and 3x the check
-        stop_after = max(chunk_seconds, CHECK_SHARE * check, bar.min_chunk * per_generation)
+    checks = _Checks(bar, seed, budget, min(min_chunk_seconds, budget / 12))
+    train(bar.env_id, "neat", seed=seed, fitness_threshold=float("inf"), heldout_episodes=0, out=run_dir, progress=False,
+          env_kwargs=bar.env_kwargs, init_from=init_from, generations=None, time_limit=budget, callback=checks)
+    seconds = checks.seconds if checks.met else time.perf_counter() - checks.start
+    return Outcome(seed, checks.met, seconds, checks.generations, checks.best, checks.check_seconds, checks.checks)
 
 
 def median_time(outcomes: list[Outcome]) -> float:

@@ -48,7 +48,7 @@ def run(level: int, stall: int | None, generations: int, out: Path) -> dict:
           generations=generations, fitness_threshold=math.inf, heldout_episodes=0)
     log = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()]
     _, infos = play_heldout(out, 0, {"level": level})
-    return {"seconds": log[-1]["elapsed"], "steps": sum(r["env_steps"] for r in log) / len(log),
+    return {"seconds": log[-1]["elapsed"], "steps": log[-1]["env_steps"] / len(log),
             "flags": sum(bool(i["flag"]) for i in infos), "best": max(r["best"] for r in log)}
 
 

@@ -44,7 +44,7 @@ from ggp_agents.evaluation.serial import RetryingEnv, evaluate_candidate
 from ggp_agents.network import Network
 from ggp_agents.spaces import SpaceAdapter
 
-__all__ = ["Champion", "load_champion", "save_champion"]
+__all__ = ["Champion", "champion_data", "load_champion", "save_champion"]
 
 FORMAT = "ggp-champion"
 FORMAT_VERSION = 3
@@ -59,11 +59,17 @@ _TYPES = {"algorithm": (str, "a string"), "env_id": (str, "a string"), "env_kwar
           "levels": ((dict, type(None)), "an object or null")}
 
 
-def save_champion(
-    path, *, algorithm, env_id, env_kwargs, adapter: SpaceAdapter, network: Network, genome, fitness, heldout, seed, generation,
+def save_champion(path, **fields) -> None:
+    """Write ``champion.json`` at ``path`` (to a temporary name, then renamed): :func:`champion_data` of ``fields``."""
+    atomic_write_text(path, strict_dumps(champion_data(**fields)) + "\n")
+
+
+def champion_data(
+    *, algorithm, env_id, env_kwargs, adapter: SpaceAdapter, network: Network, genome, fitness, heldout, seed, generation,
     run_id: str | None = None, config_hash: str | None = None, max_episode_steps: int | None = None, levels: dict | None = None,
-) -> None:
-    data = {
+) -> dict:
+    """The fields of a champion file (the schema above), as JSON data."""
+    return {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
         "ggp_version": __version__,
@@ -82,7 +88,6 @@ def save_champion(
         "max_episode_steps": max_episode_steps,
         "levels": levels,
     }
-    atomic_write_text(path, strict_dumps(data) + "\n")
 
 
 @dataclass

@@ -17,7 +17,7 @@ from ggp_agents.config import atomic_write_text, strict_dumps
 from ggp_agents.training.heldout import play_heldout
 from ggp_agents.training.result import NoChampionError, TrainResult
 
-__all__ = ["finish_run"]
+__all__ = ["champion_fields", "finish_run"]
 
 
 def finish_run(run, stopped_by: str) -> TrainResult:
@@ -75,10 +75,13 @@ def finish_run(run, stopped_by: str) -> TrainResult:
 
 def _save(run, network, genome, fitness: float, heldout: dict) -> None:
     """``champion.json`` of ``run``, with its held-out figures so far."""
-    cfg = run.cfg
-    save_champion(
-        run.run_dir / "champion.json",
-        algorithm=cfg.algorithm,
+    save_champion(run.run_dir / "champion.json", **champion_fields(run, network, genome, fitness, heldout))
+
+
+def champion_fields(run, network, genome, fitness: float, heldout: dict | None) -> dict:
+    """The fields of ``run``'s champion file (:func:`ggp_agents.champion.champion_data`) for ``network``."""
+    return dict(
+        algorithm=run.cfg.algorithm,
         env_id=run.env_id,
         env_kwargs=run.env_kwargs,
         adapter=run.adapter,
@@ -86,7 +89,7 @@ def _save(run, network, genome, fitness: float, heldout: dict) -> None:
         genome=genome,
         fitness=fitness,
         heldout=heldout,
-        seed=cfg.seed,
+        seed=run.cfg.seed,
         generation=run.strategy.generation,
         run_id=run.files.run_id,
         config_hash=run.files.hash,

@@ -61,6 +61,7 @@ from ggp_agents.evaluation.core import EnvTask, EvaluationError, OutOfTime, time
 from ggp_agents.selfplay import SelfPlayConfig, SelfPlayTask
 from ggp_agents.spaces import SpaceAdapter
 from ggp_agents.training.bounds import check_memory, check_workers, check_workers_backend
+from ggp_agents.training.callback import Progress, check_callback
 from ggp_agents.training.champion_policy import ChampionPolicy, top_candidates
 from ggp_agents.training.checkpoints import Checkpoints
 from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config
@@ -90,8 +91,9 @@ class _Run:
     """One training run's state (shared by :func:`train` and :func:`resume`)."""
 
     def __init__(self, files: RunFiles, env_id: str, env_kwargs: dict, cfg: TrainConfig, algo_cfg, progress: bool, selfplay_cfg=None,
-                 heldout_env_kwargs: dict | None = None):
+                 heldout_env_kwargs: dict | None = None, callback=None):
         self.files = files
+        self.callback, self.stop_asked = callback, False  # the user's function after each generation; it asked to stop
         run_dir = files.run_dir
         self.run_dir, self.cfg, self.algo_cfg, self.progress = run_dir, cfg, algo_cfg, progress
         env = resolve(env_id, env_kwargs, cfg.max_episode_steps)
@@ -220,7 +222,7 @@ class _Run:
             return "generations"
         if cfg.time_limit is not None and self.elapsed >= cfg.time_limit:
             return "time_limit"
-        return None
+        return "callback" if self.stop_asked else None
 
     def loop(self) -> TrainResult:
         """Generations until a stop (a generation still running at ``time_limit`` is cut: :meth:`cut`),
@@ -278,6 +280,8 @@ class _Run:
                     bar.update(row, self.elapsed)
                 if strategy.generation % cfg.checkpoint_every == 0:
                     self.checkpoints.write()
+                if self.callback is not None:
+                    self.stop_asked = bool(self.callback(Progress(strategy.generation, row, self.elapsed, self.run_dir, self)))
         except KeyboardInterrupt:
             path = self.checkpoints.write()
             if bar is not None:
@@ -343,6 +347,7 @@ def train(
     selfplay=None,
     heldout_env_kwargs: dict | None = None,
     init_from: str | os.PathLike | None = None,
+    callback=None,
     **settings,
 ) -> TrainResult:
     """Evolve a player for ``env_id`` (any registered Gymnasium id, or ``"module:Id"``).
@@ -361,7 +366,9 @@ def train(
     ``num_levels`` does, else the training env; see :mod:`~ggp_agents.training.levels`). ``init_from``: the
     directory of another run whose population (at its newest checkpoint) this run starts from, on this
     env and with its own seed: a staged curriculum (:mod:`~ggp_agents.training.init_from`); the
-    algorithm config is then the source's unless ``config`` is given.
+    algorithm config is then the source's unless ``config`` is given. ``callback``: a function called with a
+    :class:`~ggp_agents.training.callback.Progress` after each generation; a true return stops the run
+    (``stopped_by="callback"``), as :mod:`~ggp_agents.training.callback` tells.
     """
     unknown = sorted(set(settings) - {f.name for f in dataclasses.fields(TrainConfig)} - {"algorithm"})
     if unknown:
@@ -369,6 +376,7 @@ def train(
         raise TypeError(f"train() got unknown setting(s) {', '.join(unknown)}; known: {known}")
     cfg = TrainConfig.from_dict({**settings, "algorithm": algorithm})
     check_workers_backend(cfg.backend, cfg.workers)
+    check_callback(callback)
     source = None
     if init_from is not None:
         source = read_source(init_from)
@@ -384,7 +392,7 @@ def train(
     run_dir = Path(out) if out is not None else default_run_dir(env_id, cfg.algorithm, cfg.seed)
     refuse_existing(run_dir)
     run = _Run(RunFiles(run_dir, uuid.uuid4().hex), env_id, env_kwargs, cfg, algo_cfg, progress, _selfplay_config(selfplay),
-               heldout_env_kwargs)
+               heldout_env_kwargs, callback)
     if source is not None:
         run.start_from(source)
     with RunLock(run_dir):
@@ -402,11 +410,11 @@ def _as_written(env_kwargs: dict) -> dict:
         raise ValueError(f"env_kwargs must be JSON data (numbers, strings, booleans, lists, objects) to be saved with the run: {e}") from None
 
 
-def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> TrainResult:
+def resume(run_dir: str | os.PathLike, progress: bool = False, callback=None, **overrides) -> TrainResult:
     """Continue a run from its last checkpoint; the result equals an uninterrupted run's.
 
     ``overrides`` may change the stop settings (``generations``, ``time_limit``,
-    ``fitness_threshold``) to extend a finished run. A run whose config.json predates
+    ``fitness_threshold``) to extend a finished run; ``callback`` is :func:`train`'s (a run does not save it). A run whose config.json predates
     ``validation_top`` and ``confirmation_episodes`` goes on by the rules it started with (both 0),
     and one that predates ``max_episode_steps`` without a step cap, as it started.
 
@@ -425,6 +433,7 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> T
     bad = sorted(set(overrides) - allowed)
     if bad:
         raise TypeError(f"resume() can only change {', '.join(sorted(allowed))}; got {', '.join(bad)}")
+    check_callback(callback)
     with RunLock(run_dir):
         files = RunFiles(run_dir)
         meta = files.read_config()
@@ -435,7 +444,7 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, **overrides) -> T
         selfplay_cfg = _from_file(lambda: _selfplay_config(meta.get("selfplay_config")), where, "selfplay_config")
         checkpoint = files.latest_checkpoint()
         run = _Run(files, meta["env_id"], meta["env_kwargs"], cfg, algo_cfg, progress, selfplay_cfg,
-                   meta.get("heldout_env_kwargs") or {})  # none recorded: a run from before level sets, held out on its training env
+                   meta.get("heldout_env_kwargs") or {}, callback)  # none recorded: a run from before level sets, held out on its training env
         check_same_levels(meta.get("levels"), run.level_record, where)
         run.init_from = meta.get("init_from")  # kept in config.json when a resume rewrites it
         if "fitness_threshold" not in overrides:

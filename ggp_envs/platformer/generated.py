@@ -77,7 +77,8 @@ class PlatformerGenEnv(PlatformerEnv):
       or reaches the flag (``info["flag"]`` is True).
     - Truncation: the level's time limit runs out: ``steps_per_tile`` (10) env steps per tile of
       the level's width, rounded up to 100 (1,300 to 2,000 steps); a time-out is not a death and
-      costs no penalty. With ``stall_steps``, also that many steps without a new best x. The registered ``max_episode_steps`` is longer than every such limit.
+      costs no penalty. With ``stall_steps``, also that many steps without a new best x. The
+      registered ``max_episode_steps`` is longer than every such limit.
 
     ## Arguments
 
