@@ -85,6 +85,7 @@ import numpy as np  # noqa: E402
 
 from ggp_agents.champion import load_champion  # noqa: E402
 from ggp_agents.training import TrainConfig, heldout_seeds, train  # noqa: E402
+from ggp_agents.training.result import NoChampionError  # noqa: E402
 
 HELDOUT = 20  # held-out episodes per check (issue 7)
 MIN_CHUNK_SECONDS = 10.0  # train at least this long between checks (scaled down with small budgets)
@@ -258,8 +259,11 @@ def solve(bar: Bar, seed: int, run_dir: Path, budget: float, min_chunk_seconds: 
     """Train ``bar.env_id`` with the default configuration until its champion meets the bar or ``budget`` runs out
     (from the population of the run in ``init_from``, if given: benchmarks/curriculum.py)."""
     checks = _Checks(bar, seed, budget, min(min_chunk_seconds, budget / 12))
-    train(bar.env_id, "neat", seed=seed, fitness_threshold=float("inf"), heldout_episodes=0, out=run_dir, progress=False,
-          env_kwargs=bar.env_kwargs, init_from=init_from, generations=None, time_limit=budget, callback=checks)
+    try:  # the callback stops the run on the wall clock; the time limit (training seconds) cuts a generation past it
+        train(bar.env_id, "neat", seed=seed, fitness_threshold=float("inf"), heldout_episodes=0, out=run_dir, progress=False,
+              env_kwargs=bar.env_kwargs, init_from=init_from, generations=None, time_limit=budget, callback=checks)
+    except NoChampionError:  # the budget ended before the first generation did
+        pass
     seconds = checks.seconds if checks.met else time.perf_counter() - checks.start
     return Outcome(seed, checks.met, seconds, checks.generations, checks.best, checks.check_seconds, checks.checks)
 
