@@ -39,7 +39,7 @@ class Progress:
     """What a callback sees after a generation: its number, its log row, the training seconds so far."""
 
     generation: int  # generations done
-    row: dict  # the generation's log.jsonl row
+    row: dict  # the generation's log.jsonl row (a copy)
     elapsed: float  # seconds of training so far (the time budget's clock)
     run_dir: Path
     _run: object = field(repr=False, compare=False)

@@ -281,7 +281,7 @@ class _Run:
                 if strategy.generation % cfg.checkpoint_every == 0:
                     self.checkpoints.write()
                 if self.callback is not None:
-                    self.stop_asked = bool(self.callback(Progress(strategy.generation, row, self.elapsed, self.run_dir, self)))
+                    self.stop_asked = bool(self.callback(Progress(strategy.generation, dict(row), self.elapsed, self.run_dir, self)))
         except KeyboardInterrupt:
             path = self.checkpoints.write()
             if bar is not None:
