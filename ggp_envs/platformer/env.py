@@ -135,8 +135,8 @@ class PlatformerEnv(GameEnv):
     ``info`` holds ``x`` (player x in tiles), ``coins``, ``stomps``, ``flag`` (bool),
     ``level`` (the level's number: 1 to 3 for a shipped level, 0 for a file or a text),
     ``time_left`` (steps), ``death`` (``""``, ``"pit"``, ``"spikes"`` or
-    ``"enemy"``), with ``stall_steps`` set ``stalled`` (bool: ended by it), and ``score`` = whole tiles of best progress + 10 per coin + 10 per stomp
-    + 100 for the flag.
+    ``"enemy"``), ``score`` = whole tiles of best progress + 10 per coin + 10 per stomp
+    + 100 for the flag, and, with ``stall_steps`` set, ``stalled`` (bool: ended by it).
 
     ## Starting State
 
