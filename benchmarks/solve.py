@@ -213,16 +213,14 @@ class _Checks:
     def __init__(self, bar: Bar, seed: int, budget: float, chunk_seconds: float):
         self.bar, self.seed, self.budget, self.chunk_seconds = bar, seed, budget, chunk_seconds
         self.start = time.perf_counter()
-        self.met, self.seconds, self.generations = False, 0.0, 0
+        self.met, self.seconds, self.generations = False, 0.0, 0  # seconds: to the check that met the bar
         self.best, self.check_seconds, self.checks = -math.inf, 0.0, 0
         self.last_network, self.last_metric = None, None
         self.due_generation, self.due_elapsed = bar.min_chunk, 0.0  # the next check: after both
 
     def __call__(self, progress) -> bool:
         self.generations = progress.generation
-        wall = time.perf_counter() - self.start
-        if wall >= self.budget:
-            self.seconds = wall
+        if time.perf_counter() - self.start >= self.budget:
             return True
         if progress.generation < self.due_generation or progress.elapsed < self.due_elapsed:
             return False

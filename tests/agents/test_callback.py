@@ -3,21 +3,13 @@
 import json
 
 import pytest
+from small_runs import read_log, untimed  # tests/agents/small_runs.py (pytest puts this folder on sys.path)
 
 from ggp_agents import load_champion
 from ggp_agents.training import resume, train
 from ggp_agents.training.callback import Progress
 
 FAST = dict(env_kwargs={"max_episode_steps": 60}, pop_size=20, episodes=2, heldout_episodes=3, seed=3, backend="serial")
-TIMING = ("evals_per_s", "steps_per_s", "seconds", "elapsed")
-
-
-def read_log(run_dir):
-    return [json.loads(line) for line in (run_dir / "log.jsonl").read_text(encoding="utf-8").splitlines()]
-
-
-def untimed(rows):
-    return json.dumps([{k: v for k, v in row.items() if k not in TIMING} for row in rows])
 
 
 def test_a_true_return_stops_the_run_after_that_generation(tmp_path):

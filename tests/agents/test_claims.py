@@ -22,6 +22,8 @@ HERE = Path(__file__).resolve().parent
 if str(HERE) not in sys.path:  # process workers import this module by the id's "test_claims:" prefix
     sys.path.insert(0, str(HERE))
 
+from small_runs import read_log, untimed  # noqa: E402  (tests/agents/small_runs.py, on sys.path above)
+
 from ggp_agents import resume, train  # noqa: E402
 from ggp_agents.cli import main  # noqa: E402
 from ggp_agents.evaluation import SerialBackend  # noqa: E402
@@ -63,7 +65,6 @@ if ENV_ID not in gym.registry:
     gym.register(ENV_ID, entry_point=NoisyEnv, reward_threshold=1.0)
 
 #: log columns that measure time, so differ between otherwise identical runs
-TIMING = ("evals_per_s", "steps_per_s", "seconds", "elapsed")
 #: the scenarios below (a lucky stop, confirmation attempts before and after generation 9) were found on
 #: the trajectories of the paper's fixed compatibility threshold, so they keep it
 NOISY = dict(config=NEATConfig(pop_size=30, target_species=0), episodes=1, generations=15, seed=0, heldout_episodes=20)
@@ -72,14 +73,6 @@ NOISY = dict(config=NEATConfig(pop_size=30, target_species=0), episodes=1, gener
 LUCKY = dict(NOISY, fitness_threshold=0.8, validation_episodes=2)
 #: the rules before validation among the top few and confirmation
 EARLIER = dict(validation_top=0, confirmation_episodes=0)
-
-
-def read_log(run_dir):
-    return [json.loads(line) for line in (Path(run_dir) / "log.jsonl").read_text(encoding="utf-8").splitlines()]
-
-
-def untimed(rows):
-    return json.dumps([{k: v for k, v in row.items() if k not in TIMING} for row in rows])
 
 
 def summary(run_dir):

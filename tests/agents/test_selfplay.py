@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium import spaces
+from small_runs import read_log, untimed  # tests/agents/small_runs.py (pytest puts this folder on sys.path)
 
 import ggp_envs  # noqa: F401  (registers ggp/Pong-v0 and, in PettingZoo, ggp/pong_v0)
 from ggp_agents import load_champion, resume, train
@@ -30,19 +31,10 @@ from ggp_agents.spaces import SpaceAdapter
 from ggp_envs import pong_v0
 
 ID = "ggp/pong_v0"
-TIMING = ("evals_per_s", "steps_per_s", "seconds", "elapsed")
 SELFPLAY_KEYS = {"win_rate_computer", "win_rate_hall_of_fame", "point_difference_computer", "point_difference_hall_of_fame", "hall_of_fame"}
 #: a quick self-play run: 3-point matches (the default), one seed per generation
 FAST = dict(pop_size=12, episodes=1, heldout_episodes=2)
 ADAPTER = SpaceAdapter(spaces.Box(-1.0, 1.0, (7,), np.float32), spaces.Discrete(3))
-
-
-def read_log(run_dir):
-    return [json.loads(line) for line in (run_dir / "log.jsonl").read_text(encoding="utf-8").splitlines()]
-
-
-def untimed(rows):
-    return json.dumps([{k: v for k, v in row.items() if k not in TIMING} for row in rows])
 
 
 def random_network(seed: int, hidden: int = 6) -> Network:

@@ -15,6 +15,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium import spaces
+from small_runs import read_log, untimed  # tests/agents/small_runs.py (pytest puts this folder on sys.path)
 
 import ggp_agents.evaluation.serial as evaluation
 import ggp_envs  # registers the ggp/ ids
@@ -26,8 +27,6 @@ from ggp_agents.neat import NEATConfig
 from ggp_agents.spaces import SpaceAdapter
 from ggp_agents.training import generation_seeds, heldout_seeds
 
-#: log columns that measure time, so differ between otherwise identical runs
-TIMING = ("evals_per_s", "steps_per_s", "seconds", "elapsed")
 #: the per-generation log columns the trainer documents
 LOG_KEYS = {
     "generation", "best", "mean", "std", "min", "best_so_far", "champion_fitness", "champion_validation", "champion_confirmation",
@@ -37,15 +36,6 @@ LOG_KEYS = {
 #: a quick CartPole: episodes of at most 60 steps, so the 475 threshold is never reached
 SHORT_CARTPOLE = {"max_episode_steps": 60}
 FAST = dict(env_kwargs=SHORT_CARTPOLE, pop_size=20, episodes=2, heldout_episodes=5)
-
-
-def read_log(run_dir):
-    return [json.loads(line) for line in (run_dir / "log.jsonl").read_text(encoding="utf-8").splitlines()]
-
-
-def untimed(rows):
-    """The log without its timing columns, as text (so NaN compares equal to NaN)."""
-    return json.dumps([{k: v for k, v in row.items() if k not in TIMING} for row in rows])
 
 
 def champion_data(run_dir):
