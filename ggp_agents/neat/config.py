@@ -4,8 +4,8 @@ Sources of the defaults: the seed report's tables 6.1 (mutation rates) and 6.2 (
 and Stanley & Miikkulainen (2002), section 4.1, for what the tables leave out (population 150,
 15 generations of stagnation, champions of species with more than five members copied,
 75 % disabled-gene inheritance, interspecies mating 0.001, the 4.9-slope sigmoid).
-Where a default differs from those sources, the field's doc says so and why. The one change
-is ``add_connection_rate`` (0.3, the paper's large-population rate, instead of table 6.1's 0.05):
+Where a default differs from those sources, the field's doc says so and why. The changes are
+``weights_per_mutation`` (below) and ``add_connection_rate`` (0.3, the paper's large-population rate, instead of table 6.1's 0.05):
 on XOR, seeds 0-29, 0.05 solved 30/30 in 5,285 evaluations on average, above the paper's 4,755;
 0.1 in 4,000, 0.2 in 3,510, 0.3 in 3,450 (and 100/100 seeds in about 3,000).
 
@@ -23,6 +23,16 @@ target 4 2,784); double pole with velocities, 10 seeds, 3,840 and worst 5,400 (f
 fixed threshold did better on both memory tasks measured (double pole without velocities,
 population 1,000, 10 seeds: 32,000 evaluations against 35,100 steered; recalling the last bit, 8
 seeds: 42 generations on average against more than 60), so there it stays the default.
+
+Weight mutation: the paper perturbs or replaces every weight of a genome chosen for it, which on its
+networks of a few dozen connections touches a few dozen weights. The platformer's first genomes hold 441 connections (63 inputs x 7 actions), and
+there the rule rewrites a whole policy at once, about 44 weights of it replaced by new random values: its
+populations stalled (on level 2, the best of generation 355's 150 genomes reached the flag in 3 of 20
+fresh episodes). So a mutation changes each of a genome's n weights with chance
+min(1, ``weights_per_mutation`` / n), about 50 in a large genome, every one in a genome of at most 50
+connections (XOR, CartPole, Flappy Bird, Pong: the paper's rule and its random draws unchanged). With it
+(and 20 validation episodes) a level-2 run of the same 15 minutes ended with genomes reaching the flag in
+10 of 20 fresh episodes and a champion reaching it in 14 of 20 held-out ones (benchmarks/RESULTS.md).
 
 Mutations of one offspring are drawn independently of each other (the paper gives no order or
 exclusion; its reference code skips weight mutation after a structural one).
@@ -66,6 +76,14 @@ class NEATConfig(Config):
     weight_mutate_rate: float = option(0.8, "chance an offspring's weights are mutated (table 6.1)", low=0.0, high=1.0)
     weight_perturb_rate: float = option(
         0.9, "chance a mutated weight is perturbed rather than replaced by a new random value (table 6.1)", low=0.0, high=1.0
+    )
+    weights_per_mutation: int | None = option(
+        50,
+        "a weight mutation changes each of a genome's n connection weights with chance min(1, this / n), so about this "
+        "many in a large genome; None: every weight, as table 6.1 and the paper (the same for genomes of at most this "
+        "many connections; chosen on the platformer, whose 441-connection first genomes the paper's rule rewrites "
+        "whole: see the module docstring)",
+        low=1,
     )
     bias_mutate_rate: float = option(
         0.25, "chance an offspring's node biases are mutated, each like a weight (table 6.1)", low=0.0, high=1.0

@@ -34,7 +34,7 @@ import numpy as np
 
 from ggp_agents.network import ACTIVATIONS, Network, check_activation
 
-__all__ = ["Genome", "initial_genome", "mutate", "crossover", "distance", "compile_genome", "creates_cycle", "split_recurrent"]
+__all__ = ["Genome", "initial_genome", "mutate", "mutate_values", "crossover", "distance", "compile_genome", "creates_cycle", "split_recurrent"]
 
 
 class Genome:
@@ -123,8 +123,15 @@ def _mutated_values(values: np.ndarray, cfg, rng: np.random.Generator) -> np.nda
 
 
 def mutate_values(weights_of: list[Genome], biases_of: list[Genome], cfg, rng: np.random.Generator) -> None:
-    """Mutate every connection weight of ``weights_of`` and every bias of ``biases_of`` (in one draw)."""
-    lengths = [len(g.conns) for g in weights_of] + [len(g.nodes) for g in biases_of]
+    """Mutate the connection weights of ``weights_of`` and every bias of ``biases_of`` (in one draw).
+
+    A genome of n connections has each weight mutated with chance min(1, k / n), k =
+    ``cfg.weights_per_mutation`` (None: every weight). Only when some genome has more than k
+    connections is that chance drawn (one uniform per weight of ``weights_of``, before the values' own
+    draws), so generations of small genomes draw exactly as the paper's rule does.
+    """
+    n_weights = [len(g.conns) for g in weights_of]
+    lengths = n_weights + [len(g.nodes) for g in biases_of]
     total = sum(lengths)
     if not total:
         return
@@ -134,7 +141,17 @@ def mutate_values(weights_of: list[Genome], biases_of: list[Genome], cfg, rng: n
         dtype=np.float64,
         count=total,
     )
-    new = iter(_mutated_values(values, cfg, rng).tolist())
+    k = cfg.weights_per_mutation
+    if k is not None and n_weights and max(n_weights) > k:
+        counts = np.asarray(n_weights, dtype=np.float64)
+        chance = np.repeat(np.minimum(1.0, k / np.maximum(counts, 1.0)), n_weights)
+        chosen = np.ones(total, dtype=np.bool_)
+        chosen[: chance.size] = rng.random(chance.size) < chance
+        mutated = values.copy()
+        mutated[chosen] = _mutated_values(values[chosen], cfg, rng)
+    else:
+        mutated = _mutated_values(values, cfg, rng)
+    new = iter(mutated.tolist())
     for g in weights_of:
         g.conns = {k: (i, o, next(new), e) for k, (i, o, _, e) in g.conns.items()}
     for g in biases_of:

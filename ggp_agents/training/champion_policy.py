@@ -10,9 +10,12 @@ validation mean so far (the earlier on a tie). A candidate whose overstated trai
 not even reach the champion's validated one is unlikely to beat it and is not worth the episodes;
 nor is the champion's own copy (an elite), whose score is known. The first generation validates
 its top ``validation_top``. Cost: at most ``validation_top * validation_episodes`` episodes a
-generation (15 by default, against ``pop_size * episodes`` = 450 for training; far fewer in
-practice: 28 candidates in the 112 generations of Flappy Bird's default run), counted in the env
-steps.
+generation (60 by default, against ``pop_size * episodes`` = 450 for training; far fewer in
+practice, since few candidates reach the champion's mean), counted in the env steps. The same seeds
+every generation make the best validation mean over a run a maximum over every candidate validated,
+so a few seeds overstate it: with 5, the champion of a level-2 platformer run scored 114.8 there and
+reached the flag in 0 of 20 held-out episodes, while candidates of its population reached it in 9
+(benchmarks/RESULTS.md); hence 20 by default.
 
 ``validation_top`` = 0 keeps the earlier rule: the best by training fitness, a later candidate
 tied with it (a ceiling, such as CartPole's 500 on every episode) replacing it when it does better

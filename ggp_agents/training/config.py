@@ -9,7 +9,7 @@ from ggp_agents.config import Config, option
 from ggp_agents.evaluation.backends import CHOICES
 from ggp_agents.neat import NEAT, NEATConfig
 
-__all__ = ["ALGORITHMS", "TrainConfig", "algorithm_config"]
+__all__ = ["ALGORITHMS", "EARLIER_ALGORITHM_SETTINGS", "TrainConfig", "algorithm_config", "saved_algorithm_config"]
 
 #: Algorithm names a run accepts, with each one's strategy class and config class.
 ALGORITHMS = {"neat": (NEAT, NEATConfig), "cne": (CNE, CNEConfig)}
@@ -54,7 +54,9 @@ class TrainConfig(Config):
     )
     heldout_episodes: int = option(20, "episodes on fresh seeds to evaluate the champion at the end", low=0, high=100_000)
     validation_episodes: int = option(
-        5, "episodes on validation seeds the champion is chosen on (0: the best by training fitness, the first to reach it)", low=0,
+        20, "episodes on validation seeds the champion is chosen on (0: the best by training fitness, the first to reach it; "
+        "20, as the held-out judgement: with 5, the best of hundreds of candidates on the same 5 seeds was often a lucky "
+        "one, benchmarks/RESULTS.md)", low=0,
         high=10_000,
     )
     validation_top: int = option(
@@ -94,3 +96,15 @@ def algorithm_config(algorithm: str, config=None, pop_size: int | None = None):
     if pop_size is not None:
         cfg = cfg.replace(pop_size=pop_size)
     return cfg
+
+
+#: Per algorithm, the fields a saved config written before they existed implies: that version's rules
+#: (NEAT's weight mutation changing every weight of a genome).
+EARLIER_ALGORITHM_SETTINGS = {"neat": {"weights_per_mutation": None}}
+
+
+def saved_algorithm_config(algorithm: str, fields: dict) -> dict:
+    """A run's saved algorithm config (config.json's ``algorithm_config``) with the fields it predates
+    set as that version ran them (:data:`EARLIER_ALGORITHM_SETTINGS`), so that a resume goes on by
+    the rules the run started with."""
+    return {**EARLIER_ALGORITHM_SETTINGS.get(algorithm, {}), **fields}

@@ -22,6 +22,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from ggp_agents.training.config import saved_algorithm_config
 from ggp_agents.training.files import RunFiles
 
 __all__ = ["Source", "check_algorithm", "check_spaces", "read_source"]
@@ -67,7 +68,8 @@ def read_source(path: str | os.PathLike) -> Source:
     checkpoint = files.latest_checkpoint(set_aside=False)
     return Source(run_dir=run_dir.resolve(), run_id=meta.get("run_id"), config_hash=meta.get("config_hash"),
                   generation=int(checkpoint["generation"]), env_id=meta["env_id"], env_kwargs=meta["env_kwargs"], algorithm=algorithm,
-                  algorithm_config=meta["algorithm_config"], spaces=meta.get("spaces"), strategy=checkpoint["strategy"])
+                  algorithm_config=saved_algorithm_config(algorithm, meta["algorithm_config"]), spaces=meta.get("spaces"),
+                  strategy=checkpoint["strategy"])
 
 
 def check_algorithm(source: Source, algorithm: str) -> None:

@@ -64,7 +64,7 @@ from ggp_agents.training.bounds import check_memory, check_workers, check_worker
 from ggp_agents.training.callback import Progress, check_callback
 from ggp_agents.training.champion_policy import ChampionPolicy, top_candidates
 from ggp_agents.training.checkpoints import Checkpoints
-from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config
+from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config, saved_algorithm_config
 from ggp_agents.training.files import RunFiles
 from ggp_agents.training.finish import finish_run
 from ggp_agents.training.init_from import check_algorithm, check_spaces, read_source
@@ -440,7 +440,8 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, callback=None, **
         where = files.config_path
         check_env_id(meta["env_id"], where)  # a "module:Id" from a file imports only what the user allowed
         cfg = _from_file(lambda: TrainConfig.from_dict({**_EARLIER_SETTINGS, **meta["train"], **overrides}), where, "train")
-        algo_cfg = _from_file(lambda: algorithm_config(cfg.algorithm, meta["algorithm_config"], None), where, "algorithm_config")
+        algo_cfg = _from_file(lambda: algorithm_config(cfg.algorithm, saved_algorithm_config(cfg.algorithm, meta["algorithm_config"]), None),
+                              where, "algorithm_config")
         selfplay_cfg = _from_file(lambda: _selfplay_config(meta.get("selfplay_config")), where, "selfplay_config")
         checkpoint = files.latest_checkpoint()
         run = _Run(files, meta["env_id"], meta["env_kwargs"], cfg, algo_cfg, progress, selfplay_cfg,

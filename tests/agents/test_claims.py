@@ -29,7 +29,7 @@ from ggp_agents.cli import main  # noqa: E402
 from ggp_agents.evaluation import SerialBackend  # noqa: E402
 from ggp_agents.neat import NEATConfig  # noqa: E402
 from ggp_agents.reports.report import heldout, load_run, summary_rows  # noqa: E402
-from ggp_agents.training import generation_seeds, heldout_seeds, validation_seeds  # noqa: E402
+from ggp_agents.training import TrainConfig, generation_seeds, heldout_seeds, validation_seeds  # noqa: E402
 
 
 class NoisyEnv(gym.Env):
@@ -165,7 +165,7 @@ def test_the_champion_is_the_best_on_validation_seeds_among_each_generations_top
     calls = spy_evaluate(monkeypatch)
     result = train(ENV_ID, generations=10, out=tmp_path / "run", **{k: v for k, v in NOISY.items() if k != "generations"})
     monkeypatch.undo()
-    valid = validation_seeds(0, 5)
+    valid = validation_seeds(0, TrainConfig().validation_episodes)
     champion_net = json.loads((tmp_path / "run/champion.json").read_text())["network"]
 
     bar, best, generation, validated = -np.inf, None, None, []

@@ -19,6 +19,7 @@ import pytest
 
 from ggp_agents import load_champion
 from ggp_agents.cli import parse_env_args
+from ggp_agents.training import TrainConfig
 
 TIMEOUT = 120
 TINY = ["--pop-size", "20", "--episodes", "2", "--heldout-episodes", "3", "--quiet"]
@@ -122,7 +123,8 @@ def test_train_eval_resume_end_to_end(run3, tmp_path):
 def test_summary_names_the_run_and_the_follow_up_commands(run3, tmp_path):
     shutil.copytree(run3, tmp_path / "again")
     out = ok(ggp(tmp_path, "resume", "again", "--generations", "4", "--quiet")).stdout
-    for fragment in ("generations", "evaluations", "wall time", "training fitness", "validation fitness", "on 5 validation seeds",
+    validated = f"on {TrainConfig().validation_episodes} validation seeds"
+    for fragment in ("generations", "evaluations", "wall time", "training fitness", "validation fitness", validated,
                      "held-out fitness", "over 3 episodes", "1000000000: not solved (held-out", "stopped by",
                      "run directory", "again/champion.json", "ggp eval again/champion.json",
                      "ggp resume again --generations 8"):  # fmt: skip

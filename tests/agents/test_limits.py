@@ -223,7 +223,8 @@ def test_train_on_an_env_without_a_step_limit_ends_and_records_the_cap(tmp_path,
     assert config["train"]["max_episode_steps"] == 40
     assert json.loads((out / "champion.json").read_text())["max_episode_steps"] == 40
     row = read_log(out)[0]
-    assert 0 < row["env_steps"] <= (10 + 5 + 20) * 40  # candidates, validation and confirmation episodes: each at most the cap
+    # candidates, validation (the top 3, 20 episodes each) and confirmation episodes: each at most the cap
+    assert 0 < row["env_steps"] <= (10 + 3 * 20 + 20) * 40
 
     from ggp_agents import load_champion
 

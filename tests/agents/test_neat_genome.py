@@ -13,6 +13,7 @@ from ggp_agents.neat.genome import (
     distance,
     initial_genome,
     mutate,
+    mutate_values,
 )
 from ggp_agents.neat.innovation import InnovationTracker
 from ggp_agents.network import Network, stack
@@ -388,3 +389,52 @@ def test_genome_data_round_trip_and_bad_data():
         Genome.from_data({"nodes": [[2, 0.0]]})
     with pytest.raises(ValueError, match="node 9, which has no gene"):
         Genome.from_data({"nodes": [[2, 0.0]], "connections": [[0, 0, 9, 1.0, True]]})
+
+
+# ------------------------------------------------------------------------------ weights per mutation
+def _genomes(shapes, seed=0):
+    cfg = NEATConfig()
+    rng = np.random.default_rng(seed)
+    return [initial_genome(n_in, n_out, cfg, rng) for n_in, n_out in shapes]
+
+
+def _weights(genome):
+    return np.array([c[2] for c in genome.conns.values()])
+
+
+def test_small_genomes_mutate_every_weight_and_draw_as_the_papers_rule():
+    # 4 x 2 and 8 x 2 genomes (8 and 16 connections) are below weights_per_mutation = 50: the same values and the
+    # generator left in the same state as with None (every weight), so small networks' runs are unchanged
+    outcomes = []
+    for k in (None, 50, 16):
+        genomes = _genomes([(4, 2), (8, 2)])
+        rng = np.random.default_rng(7)
+        mutate_values(genomes, genomes[:1], NEATConfig(weights_per_mutation=k), rng)
+        outcomes.append(([_weights(g).tolist() for g in genomes], [list(g.nodes.values()) for g in genomes], rng.random()))
+    assert outcomes[0] == outcomes[1] == outcomes[2]
+    before = _genomes([(4, 2), (8, 2)])
+    changed = [(_weights(a) != np.array(w)).mean() for a, w in zip(before, outcomes[0][0])]
+    assert changed == [1.0, 1.0]  # every weight moved (a perturbation or a new value)
+
+
+def test_a_large_genome_mutates_about_weights_per_mutation_weights_and_keeps_the_rest_exactly():
+    before = _genomes([(63, 7), (4, 2)])  # 441 and 8 connections, as the platformer's and CartPole's first genomes
+    after = _genomes([(63, 7), (4, 2)])
+    mutate_values(after, [], NEATConfig(weights_per_mutation=50), np.random.default_rng(3))
+    big_old, big_new = _weights(before[0]), _weights(after[0])
+    moved = big_old != big_new
+    assert 30 <= moved.sum() <= 75  # binomial(441, 50/441): mean 50, sd 6.7
+    assert np.array_equal(big_old[~moved], big_new[~moved])  # the others bit for bit
+    assert (_weights(before[1]) != _weights(after[1])).all()  # the small genome of the same draw: every weight
+    assert np.abs(big_new).max() <= NEATConfig().weight_limit
+    # None: the paper's rule rewrites all 441
+    paper = _genomes([(63, 7)])
+    mutate_values(paper, [], NEATConfig(weights_per_mutation=None), np.random.default_rng(3))
+    assert (_weights(paper[0]) != big_old).all()
+
+
+def test_weights_per_mutation_is_validated():
+    assert NEATConfig(weights_per_mutation=None).weights_per_mutation is None
+    for bad in (0, -5, 2.5, True, "50"):
+        with pytest.raises((ValueError, TypeError), match="weights_per_mutation"):
+            NEATConfig(weights_per_mutation=bad)

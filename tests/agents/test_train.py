@@ -132,12 +132,12 @@ def test_mountain_car_continuous_box_action_improves(tmp_path):
 #: clear all but the platformer's (seed 2's first generation is already good there).
 GAME_BUDGETS = {
     "ggp/FlappyBird-v0": (dict(pop_size=50, generations=10, episodes=2), 1.0),
-    "ggp/Snake-v0": (dict(pop_size=30, generations=6, episodes=2), 1.0),
+    "ggp/Snake-v0": (dict(pop_size=30, generations=8, episodes=2), 1.0),
     # the default opponent seldom lets a random paddle win a point: count points won (score);
     # the margin means at least one more point per episode
     "ggp/Pong-v0": (dict(pop_size=30, generations=8, episodes=1, fitness_key="score"), 0.5),
     "ggp/Platformer-v0": (dict(pop_size=20, generations=4, episodes=1), 10.0),
-    "ggp/PlatformerGen-v0": (dict(pop_size=20, generations=4, episodes=1), 10.0),
+    "ggp/PlatformerGen-v0": (dict(pop_size=30, generations=5, episodes=1), 10.0),
     "ggp/Platformer-v1": (dict(pop_size=30, generations=5, episodes=1), 10.0),
     "ggp/PlatformerGen-v1": (dict(pop_size=30, generations=5, episodes=1), 10.0),
     # seed 0: best 73 -> 93 balanced steps, and 19 -> 47 without velocities
