@@ -16,7 +16,6 @@ the run's env arguments (``--env-arg stall_steps=null`` for whole episodes of a 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from pathlib import Path
@@ -27,6 +26,7 @@ os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 import numpy as np  # noqa: E402
 
 from ggp_agents.champion import load_champion  # noqa: E402
+from ggp_agents.cli import parse_env_args  # noqa: E402
 from ggp_agents.envs import resolve  # noqa: E402
 from ggp_agents.evaluation import EnvTask  # noqa: E402
 from ggp_agents.evaluation.backends import make_backend  # noqa: E402
@@ -37,21 +37,11 @@ FIRST_SEED = 7000  # seeds no run draws (see the module docstring)
 BINS = (0.0, 0.05, 0.25, 0.5, 0.75, 0.9, 1.0)
 
 
-def env_arg(text: str) -> tuple[str, object]:
-    key, sep, value = text.partition("=")
-    if not sep or not key:
-        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
-    try:
-        return key, json.loads(value)
-    except json.JSONDecodeError:
-        return key, value
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("run_dir", type=Path)
     parser.add_argument("--episodes", type=int, default=20, help="seeds per genome (default 20)")
-    parser.add_argument("--env-arg", type=env_arg, action="append", default=[], metavar="KEY=VALUE",
+    parser.add_argument("--env-arg", action="append", default=[], metavar="KEY=VALUE",
                         help="override one of the run's env arguments (JSON values; null drops the argument)")
     parser.add_argument("--fitness-key", default=None, help="score an episode by info[KEY] at its end instead of its return")
     parser.add_argument("--workers", type=int, default=1, help="process workers (default 1)")
@@ -60,7 +50,11 @@ def main(argv=None) -> int:
         parser.error("--episodes must be at least 1")
     source = read_source(args.run_dir)
     env_kwargs = dict(source.env_kwargs)
-    for key, value in args.env_arg:
+    try:
+        overrides = parse_env_args(args.env_arg)
+    except ValueError as e:
+        parser.error(str(e))
+    for key, value in overrides.items():
         if value is None:
             env_kwargs.pop(key, None)
         else:

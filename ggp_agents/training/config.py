@@ -9,7 +9,7 @@ from ggp_agents.config import Config, option
 from ggp_agents.evaluation.backends import CHOICES
 from ggp_agents.neat import NEAT, NEATConfig
 
-__all__ = ["ALGORITHMS", "EARLIER_ALGORITHM_SETTINGS", "TrainConfig", "algorithm_config", "saved_algorithm_config"]
+__all__ = ["ALGORITHMS", "EARLIER_ALGORITHM_SETTINGS", "EARLIER_TRAIN_SETTINGS", "TrainConfig", "algorithm_config", "saved_algorithm_config"]
 
 #: Algorithm names a run accepts, with each one's strategy class and config class.
 ALGORITHMS = {"neat": (NEAT, NEATConfig), "cne": (CNE, CNEConfig)}
@@ -97,6 +97,11 @@ def algorithm_config(algorithm: str, config=None, pop_size: int | None = None):
         cfg = cfg.replace(pop_size=pop_size)
     return cfg
 
+
+#: The TrainConfig fields a config.json written before they existed implies: that version's rules (the best by
+#: training fitness, ties on validation; a stop on a generation's best training fitness; no step cap;
+#: seeds not spread over a level set).
+EARLIER_TRAIN_SETTINGS = {"validation_top": 0, "confirmation_episodes": 0, "max_episode_steps": None, "cover_levels": False}
 
 #: Per algorithm, the fields a saved config written before they existed implies: that version's rules
 #: (NEAT's weight mutation changing every weight of a genome).

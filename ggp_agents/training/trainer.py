@@ -64,7 +64,7 @@ from ggp_agents.training.bounds import check_memory, check_workers, check_worker
 from ggp_agents.training.callback import Progress, check_callback
 from ggp_agents.training.champion_policy import ChampionPolicy, top_candidates
 from ggp_agents.training.checkpoints import Checkpoints
-from ggp_agents.training.config import ALGORITHMS, TrainConfig, algorithm_config, saved_algorithm_config
+from ggp_agents.training.config import ALGORITHMS, EARLIER_TRAIN_SETTINGS, TrainConfig, algorithm_config, saved_algorithm_config
 from ggp_agents.training.files import RunFiles
 from ggp_agents.training.finish import finish_run
 from ggp_agents.training.init_from import check_algorithm, check_spaces, read_source
@@ -75,11 +75,6 @@ from ggp_agents.training.result import NoChampionError, TrainResult, log_row
 from ggp_agents.training.run_dir import check_same_levels, default_run_dir, refuse_existing
 
 __all__ = ["NoChampionError", "TrainResult", "resume", "train"]
-
-#: The settings a config.json written before they existed implies: that version's rules (the best by
-#: training fitness, ties on validation; a stop on a generation's best training fitness; no step cap;
-#: seeds not spread over a level set).
-_EARLIER_SETTINGS = {"validation_top": 0, "confirmation_episodes": 0, "max_episode_steps": None, "cover_levels": False}
 
 
 def _selfplay_config(value):
@@ -439,7 +434,7 @@ def resume(run_dir: str | os.PathLike, progress: bool = False, callback=None, **
         meta = files.read_config()
         where = files.config_path
         check_env_id(meta["env_id"], where)  # a "module:Id" from a file imports only what the user allowed
-        cfg = _from_file(lambda: TrainConfig.from_dict({**_EARLIER_SETTINGS, **meta["train"], **overrides}), where, "train")
+        cfg = _from_file(lambda: TrainConfig.from_dict({**EARLIER_TRAIN_SETTINGS, **meta["train"], **overrides}), where, "train")
         algo_cfg = _from_file(lambda: algorithm_config(cfg.algorithm, saved_algorithm_config(cfg.algorithm, meta["algorithm_config"]), None),
                               where, "algorithm_config")
         selfplay_cfg = _from_file(lambda: _selfplay_config(meta.get("selfplay_config")), where, "selfplay_config")

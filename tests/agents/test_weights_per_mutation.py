@@ -3,18 +3,12 @@
 from __future__ import annotations
 
 import json
-import sys
-from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
-if str(HERE) not in sys.path:
-    sys.path.insert(0, str(HERE))
+from small_runs import read_log, untimed  # tests/agents/small_runs.py (pytest puts this folder on sys.path)
 
-from small_runs import read_log, untimed  # noqa: E402
-
-from ggp_agents import resume, train  # noqa: E402
-from ggp_agents.neat import NEATConfig  # noqa: E402
-from ggp_agents.training.config import saved_algorithm_config  # noqa: E402
+from ggp_agents import resume, train
+from ggp_agents.neat import NEATConfig
+from ggp_agents.training.config import saved_algorithm_config
 
 # Snake's first genomes hold 19 x 3 = 57 connections, more than the default 50: the rules differ there
 ENV_ID = "ggp/Snake-v0"
