@@ -84,6 +84,8 @@ os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 import numpy as np  # noqa: E402
 
 from ggp_agents.champion import load_champion  # noqa: E402
+from ggp_agents.cli import parse_env_args  # noqa: E402
+from ggp_agents.neat import NEATConfig  # noqa: E402
 from ggp_agents.training import TrainConfig, heldout_seeds, train  # noqa: E402
 from ggp_agents.training.result import NoChampionError  # noqa: E402
 
@@ -253,12 +255,13 @@ class _Checks:
 
 
 def solve(bar: Bar, seed: int, run_dir: Path, budget: float, min_chunk_seconds: float = MIN_CHUNK_SECONDS,
-          init_from: Path | None = None) -> Outcome:
+          init_from: Path | None = None, neat: dict | None = None) -> Outcome:
     """Train ``bar.env_id`` with the default configuration until its champion meets the bar or ``budget`` runs out
-    (from the population of the run in ``init_from``, if given: benchmarks/curriculum.py)."""
+    (from the population of the run in ``init_from``, if given: benchmarks/curriculum.py; ``neat``: NEATConfig fields
+    set to other values than their defaults, for trying a setting against the default)."""
     checks = _Checks(bar, seed, budget, min(min_chunk_seconds, budget / 12))
     try:  # the callback stops the run on the wall clock; the time limit (training seconds) cuts a generation past it
-        train(bar.env_id, "neat", seed=seed, fitness_threshold=float("inf"), heldout_episodes=0, out=run_dir, progress=False,
+        train(bar.env_id, "neat", config=neat or None, seed=seed, fitness_threshold=float("inf"), heldout_episodes=0, out=run_dir, progress=False,
               env_kwargs=bar.env_kwargs, init_from=init_from, generations=None, time_limit=budget, callback=checks)
     except NoChampionError:  # the budget ended before the first generation did
         pass
@@ -292,7 +295,15 @@ def main(argv=None) -> int:
     parser.add_argument("--min-chunk-seconds", type=float, default=MIN_CHUNK_SECONDS,
                         help=f"train at least this long between held-out checks (default {MIN_CHUNK_SECONDS:g}); "
                         "smaller resolves fast runs better, at the cost of more checks")
+    parser.add_argument("--neat", action="append", metavar="FIELD=VALUE",
+                        help="set a NEATConfig field to another value than its default (repeatable; the value read as JSON, "
+                        "as ggp train's --env-arg): to try a setting against the default, e.g. --neat weights_per_mutation=25")
     args = parser.parse_args(argv)
+    try:
+        neat = parse_env_args(args.neat, "--neat")
+        NEATConfig.from_dict(neat)
+    except (TypeError, ValueError) as e:
+        parser.error(str(e))
     unknown = [e for e in args.envs if e not in BARS]
     if unknown:
         parser.error(f"unknown env(s) {', '.join(unknown)}: expected some of {', '.join(BARS)}")
@@ -311,8 +322,10 @@ def main(argv=None) -> int:
     print()
     print(f"{time.strftime('%Y-%m-%d %H:%M')}. {machine_note()}")
     print()
+    changed = ", ".join(f"{k}={v!r}" for k, v in neat.items())
     print(
-        f"Default configuration: NEAT, default NEATConfig and TrainConfig (backend {defaults.backend!r}, "
+        f"{'Default configuration' if not neat else 'NEATConfig changed: ' + changed + '; otherwise the default configuration'}: "
+        f"NEAT, default NEATConfig and TrainConfig (backend {defaults.backend!r}, "
         f"{defaults.episodes} episodes per candidate, fitness = episode return); only the stop settings are set. "
         f"Bars on {HELDOUT} held-out episodes (the run's heldout_seeds). Wall time includes training, "
         f"run-directory writes and the held-out checks (share of time in checks in its own column). "
@@ -327,7 +340,7 @@ def main(argv=None) -> int:
         bar = BARS[env_id]
         budget = bar.budget * args.budget_scale
         slug = env_id.replace("/", "-").replace("[", "-").replace("]", "").replace("=", "")
-        outcomes = [solve(bar, s, out / f"{slug}-seed{s}", budget, args.min_chunk_seconds) for s in seeds]
+        outcomes = [solve(bar, s, out / f"{slug}-seed{s}", budget, args.min_chunk_seconds, neat=neat) for s in seeds]
         median = median_time(outcomes)
         n_met = sum(o.met for o in outcomes)
         share = sum(o.check_seconds for o in outcomes) / max(1e-9, sum(o.seconds for o in outcomes))

@@ -78,8 +78,16 @@ def _encode_nonfinite(value):
 
 def strict_dumps(data, **kwargs) -> str:
     """``json.dumps`` that writes strict JSON: a non-finite float becomes the string ``"NaN"``,
-    ``"Infinity"`` or ``"-Infinity"`` (:func:`decode_nonfinite` reads it back), never a bare token."""
-    return json.dumps(_encode_nonfinite(data), allow_nan=False, **kwargs)
+    ``"Infinity"`` or ``"-Infinity"`` (:func:`decode_nonfinite` reads it back), never a bare token.
+
+    Data of plain finite values (a checkpoint, almost always) is dumped as it is: the walk that
+    rewrites non-finite floats and numpy values took three quarters of the time of a platformer
+    checkpoint (2.8 MB, every generation). Only where ``json`` refuses the data (a non-finite float,
+    a numpy integer or bool) is it walked, and then dumped: the same text either way."""
+    try:
+        return json.dumps(data, allow_nan=False, **kwargs)
+    except (ValueError, TypeError):
+        return json.dumps(_encode_nonfinite(data), allow_nan=False, **kwargs)
 
 
 def decode_nonfinite(value):

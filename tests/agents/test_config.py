@@ -1,8 +1,10 @@
+import json
 from dataclasses import dataclass
 
+import numpy as np
 import pytest
 
-from ggp_agents.config import Config, option
+from ggp_agents.config import Config, decode_nonfinite, option, strict_dumps
 
 
 @dataclass(frozen=True)
@@ -74,3 +76,21 @@ def test_coerce_takes_an_instance_a_dict_or_a_file_and_names_the_argument_otherw
     assert NEATConfig.coerce(tmp_path / "c.toml", "config") == cfg
     with pytest.raises(ValueError, match="config for neat must be a NEATConfig, a dict or a .toml/.json path, got int"):
         NEATConfig.coerce(3, "config for neat")
+
+
+@pytest.mark.parametrize(
+    "data, text",
+    [
+        ({"a": [1, 2.5, (3, True)], "b": None, "c": "NaN-free"}, '{"a": [1, 2.5, [3, true]], "b": null, "c": "NaN-free"}'),
+        ({"best": float("-inf"), "rows": [[0.5, float("nan")]], "top": (float("inf"),)},
+         '{"best": "-Infinity", "rows": [[0.5, "NaN"]], "top": ["Infinity"]}'),
+        ({"n": np.int64(3), "x": np.float64(0.1), "ok": np.bool_(True)}, '{"n": 3, "x": 0.1, "ok": true}'),
+        ({"v": np.array([1.5, np.nan]), "f": np.float32(np.inf)}, '{"v": [1.5, "NaN"], "f": "Infinity"}'),
+        ([np.float64(np.nan), 2.0], '["NaN", 2.0]'),
+    ],
+)
+def test_strict_dumps_writes_strict_json_with_nonfinite_and_numpy_values_encoded(data, text):
+    assert strict_dumps(data) == text
+    assert strict_dumps(data, sort_keys=True, indent=1) == json.dumps(json.loads(text), sort_keys=True, indent=1)
+    back = decode_nonfinite(json.loads(strict_dumps(data)))
+    assert json.dumps(back) == json.dumps(decode_nonfinite(json.loads(text)))
