@@ -3,11 +3,13 @@
     python benchmarks/solve.py                              # every env, seeds 0, 1, 2
     python benchmarks/solve.py --envs CartPole-v1 ggp/Pong-v0 --seeds 1
     python benchmarks/solve.py --budget-scale 0.1 --seeds 1 # a quick check that it works
+    python benchmarks/solve.py --envs 'ggp/Platformer-v1[level=2,stall_steps=90]' --neat weights_per_mutation=25 --train episodes=5
 
 For each env and each seed 0 .. N-1 (``--seeds N``) one NEAT run with the **default
 configuration**: ``train(env_id, "neat", seed=s)`` with the default ``NEATConfig`` and the
 default ``TrainConfig`` (fitness = the episode return, 3 episodes per candidate, the default
-backend); only the stop settings are set by this script. The run is one ``train`` call whose
+backend); only the stop settings are set by this script (``--neat FIELD=VALUE`` and ``--train FIELD=VALUE`` change
+a NEATConfig or TrainConfig field, to measure a setting against the default). The run is one ``train`` call whose
 ``callback`` (:mod:`ggp_agents.training.callback`) checks the bar every so often: the champion
 (``Progress.champion()``, what ``champion.json`` would hold) plays 20 episodes on the run's held-out seeds
 (:func:`ggp_agents.training.heldout_seeds`), never seen in training, and the bar is checked on
@@ -254,15 +256,20 @@ class _Checks:
         return self.met
 
 
+#: The TrainConfig fields :func:`solve` sets itself (``--train`` may not).
+SOLVE_SETS = ("algorithm", "seed", "fitness_threshold", "heldout_episodes", "generations", "time_limit")
+
+
 def solve(bar: Bar, seed: int, run_dir: Path, budget: float, min_chunk_seconds: float = MIN_CHUNK_SECONDS,
-          init_from: Path | None = None, neat: dict | None = None) -> Outcome:
+          init_from: Path | None = None, neat: dict | None = None, settings: dict | None = None) -> Outcome:
     """Train ``bar.env_id`` with the default configuration until its champion meets the bar or ``budget`` runs out
     (from the population of the run in ``init_from``, if given: benchmarks/curriculum.py; ``neat``: NEATConfig fields
-    set to other values than their defaults, for trying a setting against the default)."""
+    set to other values than their defaults, for trying a setting against the default; ``settings``: TrainConfig fields
+    likewise, the stop settings excepted)."""
     checks = _Checks(bar, seed, budget, min(min_chunk_seconds, budget / 12))
     try:  # the callback stops the run on the wall clock; the time limit (training seconds) cuts a generation past it
         train(bar.env_id, "neat", config=neat or None, seed=seed, fitness_threshold=float("inf"), heldout_episodes=0, out=run_dir, progress=False,
-              env_kwargs=bar.env_kwargs, init_from=init_from, generations=None, time_limit=budget, callback=checks)
+              env_kwargs=bar.env_kwargs, init_from=init_from, generations=None, time_limit=budget, callback=checks, **(settings or {}))
     except NoChampionError:  # the budget ended before the first generation did
         pass
     seconds = checks.seconds if checks.met else time.perf_counter() - checks.start
@@ -298,10 +305,17 @@ def main(argv=None) -> int:
     parser.add_argument("--neat", action="append", metavar="FIELD=VALUE",
                         help="set a NEATConfig field to another value than its default (repeatable; the value read as JSON, "
                         "as ggp train's --env-arg): to try a setting against the default, e.g. --neat weights_per_mutation=25")
+    parser.add_argument("--train", action="append", metavar="FIELD=VALUE",
+                        help="set a TrainConfig field likewise (repeatable; not the stop settings this script sets: "
+                        f"{', '.join(SOLVE_SETS)}), e.g. --train episodes=5")
     args = parser.parse_args(argv)
     try:
         neat = parse_env_args(args.neat, "--neat")
         NEATConfig.from_dict(neat)
+        settings = parse_env_args(args.train, "--train")
+        if fixed := sorted(set(settings) & set(SOLVE_SETS)):
+            raise ValueError(f"--train cannot set {', '.join(fixed)}: this script sets {', '.join(SOLVE_SETS)} itself")
+        TrainConfig.from_dict(settings)
     except (TypeError, ValueError) as e:
         parser.error(str(e))
     unknown = [e for e in args.envs if e not in BARS]
@@ -316,17 +330,17 @@ def main(argv=None) -> int:
     if not args.min_chunk_seconds > 0:
         parser.error(f"--min-chunk-seconds must be positive, got {args.min_chunk_seconds}")
     out = args.out if args.out is not None else Path(tempfile.mkdtemp(prefix="ggp-solve-"))
-    defaults = TrainConfig()
+    defaults = TrainConfig.from_dict(settings)
 
     print("`" + shlex.join(["python", "benchmarks/solve.py", *(sys.argv[1:] if argv is None else argv)]) + "`")
     print()
     print(f"{time.strftime('%Y-%m-%d %H:%M')}. {machine_note()}")
     print()
-    changed = ", ".join(f"{k}={v!r}" for k, v in neat.items())
+    changed = ", ".join([*(f"NEATConfig.{k}={v!r}" for k, v in neat.items()), *(f"TrainConfig.{k}={v!r}" for k, v in settings.items())])
     print(
-        f"{'Default configuration' if not neat else 'NEATConfig changed: ' + changed + '; otherwise the default configuration'}: "
-        f"NEAT, default NEATConfig and TrainConfig (backend {defaults.backend!r}, "
-        f"{defaults.episodes} episodes per candidate, fitness = episode return); only the stop settings are set. "
+        f"{'Default configuration' if not changed else 'Changed: ' + changed + '; otherwise the default configuration'}: "
+        f"NEAT (backend {defaults.backend!r}, {defaults.episodes} episodes per candidate, fitness = episode return); "
+        "only the stop settings are set. "
         f"Bars on {HELDOUT} held-out episodes (the run's heldout_seeds). Wall time includes training, "
         f"run-directory writes and the held-out checks (share of time in checks in its own column). "
         f"Platformer's bar is our reading of 'reaches the flag of its first level': the flag in a majority "
@@ -340,7 +354,7 @@ def main(argv=None) -> int:
         bar = BARS[env_id]
         budget = bar.budget * args.budget_scale
         slug = env_id.replace("/", "-").replace("[", "-").replace("]", "").replace("=", "")
-        outcomes = [solve(bar, s, out / f"{slug}-seed{s}", budget, args.min_chunk_seconds, neat=neat) for s in seeds]
+        outcomes = [solve(bar, s, out / f"{slug}-seed{s}", budget, args.min_chunk_seconds, neat=neat, settings=settings) for s in seeds]
         median = median_time(outcomes)
         n_met = sum(o.met for o in outcomes)
         share = sum(o.check_seconds for o in outcomes) / max(1e-9, sum(o.seconds for o in outcomes))
