@@ -5,7 +5,8 @@
     python benchmarks/generalization.py --levels 2 --generations 1 --pop-size 10   # a quick check
 
 For each N of ``--levels`` one NEAT run with the **default configuration** (default
-``NEATConfig`` and ``TrainConfig``: 3 episodes per candidate, fitness = the episode return, the
+``NEATConfig`` and ``TrainConfig``: 5 episodes per candidate (3 before 2026-12-25, in every figure of RESULTS.md's
+generalization section), fitness = the episode return, the
 ``auto`` backend, which is serial here: the platformer has no vector form), in the Procgen manner:
 ``train("ggp/PlatformerGen-v0", "neat", env_kwargs={"num_levels": N, "start_level": 0,
 "difficulty": D}, seed=s, time_limit=...)``. A candidate's K episodes play K distinct training

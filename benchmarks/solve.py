@@ -7,7 +7,7 @@
 
 For each env and each seed 0 .. N-1 (``--seeds N``) one NEAT run with the **default
 configuration**: ``train(env_id, "neat", seed=s)`` with the default ``NEATConfig`` and the
-default ``TrainConfig`` (fitness = the episode return, 3 episodes per candidate, the default
+default ``TrainConfig`` (fitness = the episode return, 5 episodes per candidate (3 before 2026-12-25), the default
 backend); only the stop settings are set by this script (``--neat FIELD=VALUE`` and ``--train FIELD=VALUE`` change
 a NEATConfig or TrainConfig field, to measure a setting against the default). The run is one ``train`` call whose
 ``callback`` (:mod:`ggp_agents.training.callback`) checks the bar every so often: the champion

@@ -28,7 +28,11 @@ class TrainConfig(Config):
 
     algorithm: str = option("neat", "the algorithm", choices=tuple(ALGORITHMS))
     generations: int | None = option(100, "stop after this many generations (None: no limit)", low=1, high=1_000_000)
-    episodes: int = option(3, "episodes per candidate per generation (K); fitness is their mean", low=1, high=10_000)
+    episodes: int = option(
+        5, "episodes per candidate per generation (K); fitness is their mean (5: with 3, the platformer's level 2 met its bar "
+        "within 15 minutes on 1 of 3 seeds, with 5 on 2 of 3, and every other game's bar as fast or faster, benchmarks/RESULTS.md)",
+        low=1, high=10_000,
+    )
     seed: int = option(0, "seed of the run: strategy, episode seeds, held-out seeds", low=0)
     fitness_threshold: float | None = option(
         None, "stop when the champion's mean on fresh confirmation seeds reaches this (see confirmation_episodes; "

@@ -13,6 +13,7 @@ from ggp_agents import train
 from ggp_agents.cli import main
 from ggp_agents.cne import CNE, CNEConfig
 from ggp_agents.neat import NEAT, NEATConfig
+from ggp_agents.training import TrainConfig
 from ggp_agents.training.bounds import NEAT_BYTES_PER_GENE, MemoryLimitError, estimate_bytes
 
 IMAGE_ID = "ggptest/Image-v0"
@@ -44,7 +45,8 @@ def test_an_image_observation_is_refused_with_the_estimate_the_limit_and_what_to
     tracemalloc.stop()
     message = str(e.value)
     need = NEAT_BYTES_PER_GENE * 150 * (100_800 * 6 + 6) / 1e9  # every input to every output, plus the biases
-    assert f"NEAT on ggptest/Image-v0 would need about {need:.1f} GB (100,800 inputs, 6 outputs, population 150, 3 episodes each)" in message
+    k = TrainConfig().episodes
+    assert f"NEAT on ggptest/Image-v0 would need about {need:.1f} GB (100,800 inputs, 6 outputs, population 150, {k} episodes each)" in message
     assert "memory limit of 8 GB" in message and "--memory-limit" in message and "smaller observation" in message
     assert peak < 200e6  # refused before the population was built (it would take tens of GB)
     assert not (tmp_path / "run" / "config.json").exists()
