@@ -315,7 +315,7 @@ def main(argv=None) -> int:
         settings = parse_env_args(args.train, "--train")
         if fixed := sorted(set(settings) & set(SOLVE_SETS)):
             raise ValueError(f"--train cannot set {', '.join(fixed)}: this script sets {', '.join(SOLVE_SETS)} itself")
-        TrainConfig.from_dict(settings)
+        defaults = TrainConfig.from_dict(settings)
     except (TypeError, ValueError) as e:
         parser.error(str(e))
     unknown = [e for e in args.envs if e not in BARS]
@@ -330,7 +330,6 @@ def main(argv=None) -> int:
     if not args.min_chunk_seconds > 0:
         parser.error(f"--min-chunk-seconds must be positive, got {args.min_chunk_seconds}")
     out = args.out if args.out is not None else Path(tempfile.mkdtemp(prefix="ggp-solve-"))
-    defaults = TrainConfig.from_dict(settings)
 
     print("`" + shlex.join(["python", "benchmarks/solve.py", *(sys.argv[1:] if argv is None else argv)]) + "`")
     print()
